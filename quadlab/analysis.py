@@ -39,6 +39,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from quadlab.validate import finite_number, integer
+
 if TYPE_CHECKING:
     from quadlab.rollout import Rollout
     from quadlab.training import RunConfig
@@ -107,8 +109,7 @@ def learning_curves(history: pd.DataFrame, metric: str, by: str = "condition") -
 
 def _last_steps(history: pd.DataFrame, window: int) -> pd.DataFrame:
     """The rows of each run's last ``window`` evaluations (all of them if it has fewer)."""
-    if not isinstance(window, (int, np.integer)) or isinstance(window, bool) or window < 1:
-        raise ValueError(f"window must be a positive integer, got {window!r}")
+    integer("window", window)
     rank = history.groupby("run_id")["timesteps"].rank(method="dense", ascending=False)
     return history[rank <= window]
 
@@ -208,9 +209,9 @@ def convergence_summary(history: pd.DataFrame, metric: str = "distance", fractio
 
 
 def _check_boot(n_boot: int, level: float) -> None:
-    if not isinstance(n_boot, (int, np.integer)) or isinstance(n_boot, bool) or n_boot < 1:
-        raise ValueError(f"n_boot must be a positive integer, got {n_boot!r}")
-    if not 0 < level < 1:
+    integer("n_boot", n_boot)
+    finite_number("level", level, above=0, maximum=1)
+    if level == 1:
         raise ValueError(f"level must be in (0, 1), got {level!r}")
 
 
@@ -328,6 +329,40 @@ def hierarchical_bootstrap_diff(a: pd.DataFrame, b: pd.DataFrame, n_boot: int = 
     estimate = float(np.mean(np.nansum(ma, axis=1) / ca) - np.mean(np.nansum(mb, axis=1) / cb))
     reps = _hierarchical_replicates(ma, ca, n_boot, rng) - _hierarchical_replicates(mb, cb, n_boot, rng)
     return (estimate, *_percentiles(reps, level))
+
+
+def bootstrap_coverage(n_values: int, groups: int = 1, trials: int = 2000, n_boot: int = 2000,
+                       level: float = 0.95, seed: int = 0) -> float:
+    """Fraction of ``trials`` in which the percentile-bootstrap CI at ``level`` of the mean
+    of ``n_values`` standard normal values (``groups=1``), or of the difference of the means
+    of two such samples (``groups=2``), contains the true value 0.
+
+    A method with honest intervals would give ``level``; with a handful of values the
+    percentile bootstrap gives intervals that are too narrow.
+    """
+    if not isinstance(n_values, (int, np.integer)) or n_values < 2:
+        raise ValueError(f"n_values must be an integer >= 2, got {n_values!r}")
+    if groups not in (1, 2):
+        raise ValueError(f"groups must be 1 or 2, got {groups!r}")
+    integer("trials", trials)
+    _check_boot(n_boot, level)
+    rng = np.random.default_rng(seed)
+    alpha = (1 - level) / 2
+    hits, chunk = 0, 100
+
+    def boot_means(x: np.ndarray) -> np.ndarray:  # x: (m, n) -> (m, n_boot)
+        m = x.shape[0]
+        idx = rng.integers(0, n_values, size=(m, n_boot, n_values))
+        return x[np.arange(m)[:, None, None], idx].mean(axis=2)
+
+    for start in range(0, trials, chunk):
+        m = min(chunk, trials - start)
+        reps = boot_means(rng.standard_normal((m, n_values)))
+        if groups == 2:
+            reps = reps - boot_means(rng.standard_normal((m, n_values)))
+        lo, hi = np.quantile(reps, [alpha, 1 - alpha], axis=1)
+        hits += int(np.sum((lo <= 0.0) & (hi >= 0.0)))
+    return hits / trials
 
 
 # --------------------------------------------------------------------------- claims

@@ -87,8 +87,8 @@ def _train_worker(args: tuple[int, int | None, int]) -> dict[str, float]:
 def bench_train(steps: int = 3000, workers: int | None = None) -> dict[str, float]:
     """Environment steps per second of SAC training: one default-threaded process versus
     the runner's pool (one single-threaded process per core, all at once)."""
-    from concurrent.futures import ProcessPoolExecutor
     import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
 
     workers = workers or os.cpu_count() or 1
     ctx = mp.get_context("spawn")

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from quadlab.rollout import Policy
+from quadlab.validate import finite_number
 
 #: Open-loop rhythms for the 6-D gait mappings, keyed by gait name. ``phase`` is in cycles
 #: for the left hind thigh, shin, foot, left fore thigh, shin, foot. They were found by a
@@ -54,9 +55,7 @@ def sine_policy(env, frequency_hz: float, amplitude=1.0, phase=0.0, offset=0.0) 
     Example: ``sine_policy(env, **RHYTHMS["gallop"])`` for an env made with
     ``gait="gallop"``.
     """
-    frequency_hz = float(frequency_hz)
-    if not (math.isfinite(frequency_hz) and frequency_hz >= 0):
-        raise ValueError(f"frequency_hz must be a finite number >= 0, got {frequency_hz!r}")
+    frequency_hz = finite_number("frequency_hz", frequency_hz, minimum=0)
     shape = env.action_space.shape
     amp = _per_action("amplitude", amplitude, shape)
     if np.any(amp < 0):

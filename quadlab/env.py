@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from quadlab.gaits import GaitMap, resolve_gait
 from quadlab.model import FEET, JOINT_NAMES, build_model, total_mass
+from quadlab.validate import finite_number, integer
 
 ENV_ID = "quadlab/PlanarQuadruped-v0"
 
@@ -27,17 +28,6 @@ OBSERVATION_LAYOUT: tuple[str, ...] = (
 # MuJoCo's warnings for a diverged state; it resets the state itself when one fires.
 _BAD_STATE = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                                    mujoco.mjtWarning.mjWARN_BADQACC))
-
-
-def _finite(name: str, value: float, minimum: float | None = 0.0) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(value) or (minimum is not None and value < minimum):
-        bound = f" >= {minimum}" if minimum is not None else ""
-        raise ValueError(f"{name} must be a finite number{bound}, got {value!r}")
-    return value
 
 
 class PlanarQuadrupedEnv(gym.Env):
@@ -147,12 +137,11 @@ class PlanarQuadrupedEnv(gym.Env):
         fast_render: bool = True,
     ) -> None:
         self.gait = resolve_gait(gait, gait_delay)
-        self.target_speed = _finite("target_speed", target_speed)
-        self.energy_weight = _finite("energy_weight", energy_weight)
-        self.reset_noise_scale = _finite("reset_noise_scale", reset_noise_scale)
-        for name, value in (("frame_skip", frame_skip), ("episode_steps", episode_steps)):
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        self.target_speed = finite_number("target_speed", target_speed, minimum=0)
+        self.energy_weight = finite_number("energy_weight", energy_weight, minimum=0)
+        self.reset_noise_scale = finite_number("reset_noise_scale", reset_noise_scale, minimum=0)
+        integer("frame_skip", frame_skip)
+        integer("episode_steps", episode_steps)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.frame_skip = int(frame_skip)

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from quadlab.model import FEET
+from quadlab.validate import finite_number
 
 if TYPE_CHECKING:  # matplotlib is imported only when a plot is drawn
     from matplotlib.axes import Axes
@@ -69,23 +70,7 @@ def _check_contacts(contacts: object) -> np.ndarray:
 
 
 def _check_positive(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return value
-
-
-def _check_finite(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return value
+    return finite_number(name, value, above=0)
 
 
 def _check_tol(tol: float) -> float:
@@ -162,8 +147,8 @@ def plot_gait_diagram(
     """
     intervals = stance_intervals(contacts, dt)
     n_steps = np.asarray(contacts).shape[0]
-    t_start = _check_finite("t_start", t_start)
-    t_end = n_steps * float(dt) if t_end is None else _check_finite("t_end", t_end)
+    t_start = finite_number("t_start", t_start)
+    t_end = n_steps * float(dt) if t_end is None else finite_number("t_end", t_end)
     if t_end <= t_start:
         raise ValueError(f"t_end must be greater than t_start={t_start!r}, got {t_end!r}")
 
@@ -203,7 +188,7 @@ def touchdowns(contacts: np.ndarray) -> list[np.ndarray]:
 
 def froude_number(speed: float, hip_height: float, g: float = 9.81) -> float:
     """Froude number v^2 / (g h): speed made comparable across body sizes."""
-    speed = _check_finite("speed", speed)
+    speed = finite_number("speed", speed)
     hip_height = _check_positive("hip_height", hip_height)
     g = _check_positive("g", g)
     return speed**2 / (g * hip_height)
@@ -329,7 +314,7 @@ def analyze_gait(
     if isinstance(min_strides, bool) or not isinstance(min_strides, (int, np.integer)) or min_strides < 1:
         raise ValueError(f"min_strides must be an integer >= 1, got {min_strides!r}")
     if speed is not None:
-        speed = _check_finite("speed", speed)
+        speed = finite_number("speed", speed)
     if hip_height is not None:
         hip_height = _check_positive("hip_height", hip_height)
 

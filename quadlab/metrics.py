@@ -31,6 +31,7 @@ import pandas as pd
 
 from quadlab.gait_analysis import analyze_gait
 from quadlab.rollout import Rollout, run_episode
+from quadlab.validate import integer
 
 G = 9.81
 #: Metric names in the order of :func:`rollout_metrics`.
@@ -106,8 +107,7 @@ def evaluate(policy: Any, env, episodes: int = 3, seed: int = 0,
 
     ``policy`` is anything with SB3's ``predict`` or a plain callable ``obs -> action``.
     """
-    if not isinstance(episodes, int) or episodes < 1:
-        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    integer("episodes", episodes)
     rows, rollouts = [], []
     for k in range(episodes):
         r, _ = run_episode(policy, env, seed=seed + k)

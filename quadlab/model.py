@@ -19,6 +19,8 @@ from importlib import resources
 import mujoco
 import numpy as np
 
+from quadlab.validate import finite_number
+
 MODEL_FILE = "planar_quadruped.xml"
 
 SIDES = ("l", "r")
@@ -52,13 +54,6 @@ JOINT_PROPERTIES = ("stiffness", "damping", "armature")
 
 def _kind_of(joint: str) -> str:
     return f"{'hind' if joint[1] == 'h' else 'fore'}_{joint.split('_')[1]}"
-
-
-def _check_nonnegative(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return value
 
 
 def _joints_for(key: str) -> list[str]:
@@ -96,8 +91,8 @@ def model_spec(
     """
     if springs not in SPRING_CONDITIONS:
         raise ValueError(f"unknown spring condition {springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")
-    stiffness_scale = _check_nonnegative("stiffness_scale", stiffness_scale)
-    damping_scale = _check_nonnegative("damping_scale", damping_scale)
+    stiffness_scale = finite_number("stiffness_scale", stiffness_scale, minimum=0)
+    damping_scale = finite_number("damping_scale", damping_scale, minimum=0)
     xml = resources.files("quadlab.assets").joinpath(MODEL_FILE).read_text()
     spec = mujoco.MjSpec.from_string(xml)
 
@@ -113,15 +108,13 @@ def model_spec(
             for prop, value in values.items():
                 if prop not in JOINT_PROPERTIES:
                     raise ValueError(f"unknown joint property {prop!r} for {key!r}; allowed: {list(JOINT_PROPERTIES)}")
-                value = _check_nonnegative(f"{prop} of {key}", value)
+                value = finite_number(f"{prop} of {key}", value, minimum=0)
                 setattr(joint, prop, value if prop == "armature" else _poly(value))
 
     for body_name, mass in (body_masses or {}).items():
         if body_name not in BODY_NAMES:
             raise ValueError(f"unknown body {body_name!r}; allowed: {list(BODY_NAMES)}")
-        mass = _check_nonnegative(f"mass of {body_name}", mass)
-        if mass == 0:
-            raise ValueError(f"mass of {body_name} must be > 0, got {mass!r}")
+        mass = finite_number(f"mass of {body_name}", mass, above=0)
         body = spec.body(body_name)
         geoms = [g for g in body.geoms]
         total = sum(g.mass for g in geoms)

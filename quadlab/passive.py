@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from quadlab.model import FEET, JOINT_NAMES, build_model, model_spec
+from quadlab.validate import finite_number
 
 ROOT_JOINTS = ("rootx", "rootz", "rooty")
 #: Height of the torso (m) in :func:`held_model`: the feet hang well clear of the floor.
@@ -94,8 +95,7 @@ def drop_test(duration: float = 6.0, model: mujoco.MjModel | None = None, **mode
         model = build_model(**model_kwargs)
     elif model_kwargs:
         raise ValueError("pass either a compiled model or model keyword arguments, not both")
-    if not duration > 0:
-        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+    duration = finite_number("duration", duration, above=0)
     data = mujoco.MjData(model)
     mujoco.mj_resetData(model, data)
     steps = int(round(duration / model.opt.timestep))
@@ -123,8 +123,7 @@ def drop_test(duration: float = 6.0, model: mujoco.MjModel | None = None, **mode
 def held_model(height: float = HELD_HEIGHT, **model_kwargs) -> mujoco.MjModel:
     """The quadruped with its torso fixed in the air at ``height`` m (the three root joints
     removed), so the legs hang free and no foot reaches the floor."""
-    if not height > 0:
-        raise ValueError(f"height must be > 0 m, got {height!r}")
+    height = finite_number("height", height, above=0)
     spec = model_spec(**model_kwargs)
     for name in ROOT_JOINTS:
         spec.delete(spec.joint(name))
@@ -162,8 +161,7 @@ def fit_damped_oscillation(x: np.ndarray, dt: float) -> OscillationFit:
     dt = float(dt)
     if x.ndim != 1 or x.size < 8:
         raise ValueError(f"need a 1-D record of at least 8 samples, got shape {x.shape}")
-    if not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+    dt = finite_number("dt", dt, above=0)
     if not np.all(np.isfinite(x)):
         raise ValueError("the record contains NaN or inf")
     design = np.column_stack([x[1:-1], x[:-2], np.ones(x.size - 2)])
@@ -224,8 +222,8 @@ def free_vibration(
         raise ValueError(f"unknown joint {joint!r}; allowed: {list(JOINT_NAMES)}")
     if support not in SUPPORTS:
         raise ValueError(f"support must be one of {SUPPORTS}, got {support!r}")
-    if not duration > 0 or not settle >= 0:
-        raise ValueError(f"duration must be > 0 and settle >= 0 s, got {duration!r}, {settle!r}")
+    duration = finite_number("duration", duration, above=0)
+    settle = finite_number("settle", settle, minimum=0)
     model = held_model(**model_kwargs) if support == "held" else build_model(**model_kwargs)
     data = mujoco.MjData(model)
     mujoco.mj_resetData(model, data)

@@ -30,6 +30,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from quadlab import analysis
+from quadlab.validate import finite_number
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -180,8 +181,7 @@ def figure_3(rollouts_by_condition: Mapping[str, Rollout], seconds: float = 3.0,
 
     if not rollouts_by_condition:
         raise ValueError("figure_3 needs at least one rollout")
-    if not seconds > 0:
-        raise ValueError(f"seconds must be > 0, got {seconds!r}")
+    seconds = finite_number("seconds", seconds, above=0)
     n = len(rollouts_by_condition)
     fig = Figure(figsize=(8, 1.9 * n + 0.3), layout="constrained")
     axes = fig.subplots(n, 1, squeeze=False)[:, 0]

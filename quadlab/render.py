@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from quadlab.rollout import Rollout, run_episode
+from quadlab.validate import integer
 
 
 def _ensure_ffmpeg() -> None:
@@ -28,8 +29,7 @@ def render_episode(policy: Any, env, seed: int | None = None, steps: int | None 
                    every: int = 1) -> tuple[list[np.ndarray], Rollout]:
     """Roll ``policy`` out in ``env`` (created with ``render_mode="rgb_array"``) and return
     every ``every``-th frame and the rollout."""
-    if not isinstance(every, int) or every < 1:
-        raise ValueError(f"every must be a positive integer, got {every!r}")
+    every = integer("every", every)
     if env.unwrapped.render_mode != "rgb_array":
         raise ValueError("create the environment with render_mode='rgb_array' to render it")
     rollout, frames = run_episode(policy, env, seed=seed, max_steps=steps, render=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from quadlab.training import RunConfig, default_cache_dir
+from quadlab.validate import integer
 
 BACKENDS = ("local", "ray")
 
@@ -61,8 +62,8 @@ def sweep(configs: list[RunConfig], results_dir: str | Path = "results", cache_d
     """Train every run of ``configs`` that is not complete yet; return the new manifests."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; allowed: {list(BACKENDS)}")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if workers is not None:
+        workers = integer("workers", workers)
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     cache = str(Path(cache_dir) if cache_dir else default_cache_dir())

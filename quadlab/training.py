@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import os
 import shutil
 import time
@@ -29,6 +28,7 @@ from quadlab.gaits import GAITS
 from quadlab.io import atomic_write_json
 from quadlab.model import SPRING_CONDITIONS
 from quadlab.quick import is_quick
+from quadlab.validate import finite_number, integer
 
 #: Columns of a run's evaluation history (one row per evaluation episode).
 HISTORY_METRICS = ("distance", "tracking_score", "energy_index", "positive_work", "abs_work",
@@ -83,18 +83,13 @@ class RunConfig:
             raise ValueError(f"unknown gait {self.gait!r}; allowed: {list(GAITS)}")
         if self.springs not in SPRING_CONDITIONS:
             raise ValueError(f"unknown spring condition {self.springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")
-        if not (isinstance(self.target_speed, (int, float)) and math.isfinite(self.target_speed)
-                and self.target_speed >= 0):
-            raise ValueError(f"target_speed must be a finite number >= 0, got {self.target_speed!r}")
+        # Checked, not converted: the run id hashes the values as given.
+        finite_number("target_speed", self.target_speed, minimum=0)
         for name in ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "batch_size",
                      "buffer_size", "episode_steps", "gradient_steps"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
-        if self.learning_starts < 0:
-            raise ValueError(f"learning_starts must be >= 0, got {self.learning_starts!r}")
+            integer(name, getattr(self, name))
+        integer("seed", self.seed, minimum=0)
+        integer("learning_starts", self.learning_starts, minimum=0)
 
     # -- identity ---------------------------------------------------------------------
 

@@ -362,3 +362,16 @@ def test_gait_table_majority_duty_factors_and_lags():
     assert table.iloc[1]["condition"] == "trot-v3-default" and table.iloc[1]["majority"] == "trot-like"
     assert table.iloc[1]["lag_fore_lr"] == pytest.approx(0.5)
     assert table.iloc[1]["lag_diagonal"] == pytest.approx(0.0)
+
+
+def test_bootstrap_coverage_is_too_low_with_three_values_and_near_nominal_with_many():
+    three = A.bootstrap_coverage(3, trials=2000, n_boot=1000)
+    many = A.bootstrap_coverage(40, trials=1000, n_boot=1000)
+    assert 0.70 < three < 0.80
+    assert 0.91 < many < 0.98
+    assert A.bootstrap_coverage(3, groups=2, trials=1000, n_boot=500) < 0.9
+    assert A.bootstrap_coverage(3, trials=300, n_boot=200, seed=1) == \
+        A.bootstrap_coverage(3, trials=300, n_boot=200, seed=1)
+    for bad in ({"n_values": 1}, {"n_values": 3, "groups": 3}, {"n_values": 3, "level": 1.0}):
+        with pytest.raises(ValueError):
+            A.bootstrap_coverage(**bad)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from quadlab.model import JOINT_NAMES, build_model, joint_table
+from quadlab.model import build_model, joint_table
 from quadlab.passive import (
     drop_test, fit_damped_oscillation, forced_amplitude, free_vibration, held_deflection, held_model,
 )

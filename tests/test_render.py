@@ -1,5 +1,4 @@
 import gymnasium as gym
-import numpy as np
 
 import quadlab
 from quadlab.render import render_episode, write_video

@@ -1,0 +1,120 @@
+"""quadlab.tables: the tables the chapters show."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_analysis import constant, make_history, rising
+
+from quadlab import GaitMap, analysis, tables
+from quadlab.training import RunConfig
+
+
+def test_convergence_table_formats_estimates_with_intervals():
+    h = make_history({"gallop-v3-default": rising(100, 2000), "none-v3-default": rising(90, 8000)})
+    table = tables.convergence_table(h, labels={"none-v3-default": "none", "gallop-v3-default": "gallop"}, n_boot=200)
+    assert list(table.index) == ["none", "gallop"], "rows follow the order of the labels"
+    assert list(table.columns) == ["seeds", "reached 90 %", "steps to 90 %", "AUC (distance)", "final (distance)"]
+    assert (table["seeds"] == 3).all() and (table["reached 90 %"] == 3).all()
+    steps = {k: float(v.split(" [")[0].replace(",", "")) for k, v in table["steps to 90 %"].items()}
+    assert steps["gallop"] < steps["none"]
+    assert table.loc["gallop", "final (distance)"].count("[") == 1
+
+
+def test_sac_settings_table_is_read_from_run_config():
+    table = tables.sac_settings_table()
+    assert list(table.index) == list(tables.SAC_SETTINGS)
+    assert table.loc["hidden", "reference"] == "256 × 256"
+    assert table.loc["total_steps", "reference"] == "400,000"
+    assert table.loc["learning_rate", "reference"] == "0.0003"
+    assert table.loc["ent_coef", "reference"] == "auto"
+    assert table.loc["total_steps", "quick mode"] == f"{RunConfig().quick().total_steps:,}"
+    assert table.loc["batch_size", "reference"] == f"{RunConfig().batch_size:,}"
+
+
+def test_map_text_aligns_maps_side_by_side():
+    text = tables.map_text({"gallop": "gallop", "trot": "trot"})
+    lines = text.splitlines()
+    assert len(lines) == 2 + 12
+    assert lines[0].split() == ["gallop", "trot"] and lines[1].split()[:2] == ["a0", "a1"]
+    assert lines[2].split() == ["lh_thigh"] + "1 0 0 0 0 0".split() * 2
+    assert lines[8].split() == ["rh_thigh", "1", "0", "0", "0", "0", "0", "-1", "0", "0", "0", "0", "0"]
+    delayed = tables.map_text({"d": "delayed-gallop"}).splitlines()
+    assert "15 steps ago" in delayed[0]
+    half = GaitMap("half", np.vstack([np.eye(6), 0.5 * np.eye(6)]))
+    assert "0.50" in tables.map_text({"half": half})
+    with pytest.raises(ValueError, match="no maps"):
+        tables.map_text({})
+
+
+def test_claims_view_is_compact_and_keeps_the_verdicts():
+    from quadlab.analysis import claims_table
+
+    h = make_history({"gallop-v3-default": rising(100, 2000), "none-v3-default": rising(90, 8000)})
+    claims = claims_table(h, n_boot=200)
+    view = tables.claims_view(claims[claims["experiment"] == "gait-spec"])
+    assert list(view.columns) == ["comparison", "effect [95 % CI]", "runs", "verdict"]
+    assert view.index[0] == "gallop specification speeds up learning (AUC)"
+    assert view.iloc[0]["runs"] == "3 vs 3" and view.iloc[0]["effect [95 % CI]"].count("[") == 1
+    trot = view.loc["trot specification speeds up learning (AUC)"]
+    assert trot["effect [95 % CI]"] == "–" and trot["verdict"] == "no data" and trot["runs"] == "0 vs 3"
+
+
+def test_per_run_final_averages_the_last_evaluations_of_each_run():
+    h = make_history({"gallop-v3-default": lambda t, s: t / 1000 + s}, seeds=(0, 1), episodes=2)
+    per_run = tables.per_run_final(h, metrics=("distance",), window=3)
+    assert list(per_run.columns) == ["run_id", "condition", "seed", "distance"]
+    assert len(per_run) == 2
+    # steps end at 40k: the last three evaluations are 38, 39, 40 (thousand), mean 39, plus the seed
+    assert per_run.set_index("seed")["distance"].to_dict() == pytest.approx({0: 39.0, 1: 40.0})
+
+
+def test_final_table_gives_mean_and_sd_across_seeds_in_the_asked_order():
+    h = make_history({"trot-v3-default": constant(10.0, seed_spread=2.0),
+                      "gallop-v3-default": constant(5.0)})
+    table = tables.final_table(h, conditions=["gallop-v3-default", "none-v3-default", "trot-v3-default"],
+                                metrics=("distance", "energy_index"))
+    assert list(table.index) == ["gallop-v3-default", "trot-v3-default"]  # no runs: left out
+    assert list(table.columns) == ["seeds", "distance", "distance sd", "energy_index", "energy_index sd"]
+    assert table.loc["trot-v3-default", "seeds"] == 3
+    assert table.loc["trot-v3-default", "distance"] == pytest.approx(10.0)
+    assert table.loc["trot-v3-default", "distance sd"] == pytest.approx(2.0)  # seeds give 8, 10, 12
+    assert table.loc["gallop-v3-default", "distance sd"] == pytest.approx(0.0)
+
+
+def test_final_tables_of_an_empty_history_are_empty_with_columns():
+    empty = make_history({"gallop-v3-default": constant(1.0)}).iloc[0:0]
+    assert tables.per_run_final(empty).empty
+    table = tables.final_table(empty, metrics=("distance",))
+    assert table.empty and list(table.columns) == ["seeds", "distance", "distance sd"]
+
+
+def test_single_seed_has_no_sd():
+    h = make_history({"gallop-v3-default": constant(3.0)}, seeds=(0,))
+    assert math.isnan(tables.final_table(h, metrics=("distance",)).loc["gallop-v3-default", "distance sd"])
+
+
+def test_describe_claims_and_verdict_counts():
+    h = make_history({"gallop-v3-default": constant(100.0), "trot-v3-default": constant(90.0)},
+                     noise=1.0)
+    claims = analysis.claims_table(h, n_boot=500)
+    lines = tables.describe_claims(claims)
+    assert len(lines) == len(claims)
+    trot_row = claims.index[(claims["claim"] == "trot runs slightly farther than gallop at speed 3")][0]
+    assert "contradicted" in lines[trot_row] and "95 % CI" in lines[trot_row]
+    assert any(line.endswith("(0 and 3 finished runs).") for line in lines)  # a missing condition
+    counts = tables.verdict_counts(claims)
+    assert set(counts) == {"confirmed", "contradicted", "not resolved", "no data"}
+    assert sum(counts.values()) == len(claims)
+    assert counts["contradicted"] >= 1 and counts["no data"] >= 1
+
+
+def test_left_joint_table():
+    t = tables.left_joint_table(springs="max")
+    assert list(t.index) == ["lh_thigh", "lh_shin", "lh_foot", "lf_thigh", "lf_shin", "lf_foot"]
+    assert t.loc["lh_thigh", "damping"] == 4.5
+    soft = tables.left_joint_table(stiffness_scale=0.25)
+    ratio = soft["natural_frequency_hz"] / tables.left_joint_table()["natural_frequency_hz"]
+    assert np.allclose(ratio, 0.5)
