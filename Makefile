@@ -33,7 +33,7 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JB_FLAGS := -W -n --keep-going --all
 
-.PHONY: help env test unit-tests nbval book book-quick browser-check clean
+.PHONY: help env web-assets test unit-tests nbval book book-quick browser-check clean
 
 help:
 	@echo "make test | book | browser-check | clean   (see the Makefile header)"
@@ -50,6 +50,14 @@ $(STAMP): requirements.txt pyproject.toml
 	touch $@
 
 env: $(STAMP)
+
+# The book's JavaScript (MathJax, RequireJS, the widget manager), pinned and unpacked into
+# book/_static/offline so the built book reads offline; see scripts/fetch_web_assets.py.
+WEB_ASSETS := book/_static/offline/assets.json
+$(WEB_ASSETS): scripts/fetch_web_assets.py | $(STAMP)
+	$(PY) scripts/fetch_web_assets.py
+
+web-assets: $(WEB_ASSETS)
 
 # ---------------------------------------------------------------- tests
 # The one test command. Every step must pass; make stops at the first that fails
@@ -70,11 +78,11 @@ nbval: $(STAMP)
 
 # ---------------------------------------------------------------- book
 # Full build: chapters read the shipped results and run the longer live demos.
-book: $(STAMP)
+book: $(STAMP) $(WEB_ASSETS)
 	QUADLAB_QUICK=0 $(JB) build . $(JB_FLAGS)
 
 # Quick build (used by make test): every budget shrunk through QUADLAB_QUICK=1.
-book-quick: $(STAMP)
+book-quick: $(STAMP) $(WEB_ASSETS)
 	QUADLAB_QUICK=1 $(JB) build . $(JB_FLAGS)
 
 browser-check: $(STAMP)

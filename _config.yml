@@ -79,3 +79,13 @@ sphinx:
     bibtex_reference_style: author_year
     bibtex_default_style: quadlab   # plain, with author-year labels (book/_ext/jb_fixes.py)
     numfig: true
+    # Offline reading: MathJax, RequireJS and the widget manager are served from the book
+    # itself (scripts/fetch_web_assets.py unpacks pinned releases into book/_static/offline;
+    # make runs it before every build) instead of from public CDNs.
+    html_static_path:
+      - book/_static
+    mathjax_path: offline/mathjax/tex-mml-chtml.js
+    nb_ipywidgets_js:     # in this order; book/_static/widgets-offline.js says why
+      offline/requirejs/require.js: {}
+      widgets-offline.js: {}
+      offline/html-manager/embed-amd.js: {}

@@ -7,9 +7,12 @@ The built HTML folder is served by Python's http.server on 127.0.0.1 (a free por
 background thread) and each chapter page is opened with Debian's Chromium through
 selenium. A page fails when
 
-- the browser console holds a SEVERE message (only failed loads of scripts from external
-  CDNs, which cannot load on an offline machine, are tolerated; they are listed in
-  EXTERNAL_RESOURCE_PATTERNS below and printed as warnings),
+- the browser console holds a SEVERE message,
+- the page loads a script, stylesheet, image, video or frame from another site (the book
+  must read offline: MathJax, RequireJS and the widget manager are served from
+  ``_static/offline``, see scripts/fetch_web_assets.py),
+- its math is not typeset by MathJax, or MathJax reports a TeX error in it,
+- it holds widget views that the widget manager did not render,
 - an <img> did not load (naturalWidth == 0),
 - a <video> reports an error or does not reach readyState >= 1 (metadata loaded) in time,
 - a cell shows an error output (a traceback) in the page,
@@ -43,27 +46,6 @@ MEDIA_TIMEOUT_S = 20
 WINDOW = (1280, 900)
 MAX_SCREENSHOT_HEIGHT = 12000
 
-# SEVERE console messages that are tolerated: resources from external CDNs that cannot load
-# on an offline machine. A message is tolerated only if it names an https:// URL on one of
-# these hosts or paths; every tolerated message is printed as a warning.
-EXTERNAL_RESOURCE_PATTERNS: tuple[str, ...] = (
-    r"https://cdn\.jsdelivr\.net/\S*mathjax",        # MathJax (Sphinx default mathjax_path)
-    r"https://cdnjs\.cloudflare\.com/\S*require\.js",  # require.js (myst-nb widget support)
-    r"https://cdnjs\.cloudflare\.com/\S*mathjax",
-    r"https://\S*unpkg\.com/\S*@jupyter-widgets",    # ipywidgets HTML manager
-    r"https://cdn\.jsdelivr\.net/\S*@jupyter-widgets",
-    r"https://\S*unpkg\.com/\S*thebe",               # thebe (live code)
-    r"https://cdn\.jsdelivr\.net/\S*thebe",
-    r"https://\S*unpkg\.com/\S*requirejs",
-    r"https://cdn\.jsdelivr\.net/\S*requirejs",
-    r"https://\S*plausible\.io/",                    # analytics, if ever switched on
-    r"https://www\.googletagmanager\.com/",
-)
-_EXTERNAL_RE = [re.compile(p, re.IGNORECASE) for p in EXTERNAL_RESOURCE_PATTERNS]
-
-
-def tolerated(message: str) -> bool:
-    return any(r.search(message) for r in _EXTERNAL_RE)
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
@@ -173,6 +155,42 @@ return Array.from(document.querySelectorAll('[href], [src]'))
   .map(e => e.href || e.src).filter(u => typeof u === 'string');
 """
 
+# Resources the page loads (not hyperlinks, which may point anywhere).
+_RESOURCES_JS = """
+const urls = [];
+document.querySelectorAll('script[src], img[src], video[src], source[src], iframe[src], embed[src]')
+  .forEach(e => urls.push(e.src));
+document.querySelectorAll('link[href]').forEach(e => {
+  if (/stylesheet|preload|icon|modulepreload/.test(e.rel)) urls.push(e.href);
+});
+return urls.filter(u => typeof u === 'string' && !u.startsWith('data:'));
+"""
+
+# Wait for MathJax to finish typesetting, then count the math Sphinx wrote into the page
+# (.math spans and divs), what MathJax rendered, and the TeX errors it shows.
+_MATH_JS = """
+const done = arguments[arguments.length - 1];
+const report = () => done({
+  math: document.querySelectorAll('.math').length,
+  rendered: document.querySelectorAll('.math mjx-container, mjx-container.MathJax').length,
+  errors: Array.from(document.querySelectorAll('mjx-merror')).map(e =>
+    (e.getAttribute('data-mjx-error') || e.textContent || '').slice(0, 120)),
+  mathjax: !!(window.MathJax && window.MathJax.startup),
+});
+const deadline = Date.now() + arguments[0] * 1000;
+(function poll() {
+  const mj = window.MathJax;
+  if (mj && mj.startup && mj.startup.promise) {
+    mj.startup.promise.then(report, report);
+  } else if (Date.now() > deadline) { report(); } else { setTimeout(poll, 100); }
+})();
+"""
+
+_WIDGETS_JS = """
+return {views: document.querySelectorAll('script[type="application/vnd.jupyter.widget-view+json"]').length,
+        rendered: document.querySelectorAll('.jupyter-widgets, .widget-container, .jupyter-widget').length};
+"""
+
 _ERROR_OUTPUTS_JS = """
 return Array.from(document.querySelectorAll('.cell_output .output.traceback, .cell_output .output.error'))
   .map(e => e.innerText.slice(0, 300));
@@ -245,6 +263,23 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
         failures.append(f"error output in page: {text!r}")
 
     site = urllib.parse.urlsplit(base).netloc
+    for resource in sorted(set(driver.execute_script(_RESOURCES_JS))):
+        if urllib.parse.urlsplit(resource).netloc not in ("", site):
+            failures.append(f"loads a resource from another site (not offline): {short(resource)}")
+    math = driver.execute_async_script(_MATH_JS, MEDIA_TIMEOUT_S)
+    if math["math"] and not math["mathjax"]:
+        failures.append(f"{math['math']} math elements but MathJax did not start")
+    elif math["rendered"] < math["math"]:
+        failures.append(f"MathJax typeset {math['rendered']} of {math['math']} math elements")
+    for error in math["errors"]:
+        failures.append(f"MathJax error: {error!r}")
+    widgets = driver.execute_script(_WIDGETS_JS)
+    if widgets["views"]:
+        time.sleep(0.5)
+        widgets = driver.execute_script(_WIDGETS_JS)
+        if not widgets["rendered"]:
+            failures.append(f"{widgets['views']} widget views, none rendered by the widget manager")
+
     links = sorted({urllib.parse.urldefrag(u)[0] for u in driver.execute_script(_LINKS_JS)
                     if urllib.parse.urlsplit(u).netloc == site})
     for link in links:
@@ -253,17 +288,11 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
             failures.append(f"broken same-site link ({reason}): {short(link)}")
 
     time.sleep(0.2)
-    errors, warnings = 0, 0
+    errors = 0
     for entry in driver.get_log("browser"):
-        if entry.get("level") != "SEVERE":
-            continue
-        message = entry.get("message", "")
-        if tolerated(message):
-            warnings += 1
-            print(f"    warning (external resource, tolerated offline): {short(message, 160)}")
-        else:
+        if entry.get("level") == "SEVERE":
             errors += 1
-            failures.append(f"console error: {short(message, 300)}")
+            failures.append(f"console error: {short(entry.get('message', ''), 300)}")
 
     shot = shots / (page.replace("/", "__").removesuffix(".html") + ".png")
     try:
@@ -272,8 +301,8 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
         print(f"    (no screenshot: {str(err).splitlines()[0]})")
     status = "ok" if not failures else "FAIL"
     print(f"{status:4} {page}: {len(images)} images, {len(videos)} videos, "
-          f"{len(links)} same-site links, {errors} console errors, "
-          f"{warnings} tolerated external-resource messages")
+          f"{math['rendered']}/{math['math']} math typeset, {widgets['views']} widget views, "
+          f"{len(links)} same-site links, {errors} console errors")
     return failures
 
 
@@ -319,10 +348,6 @@ def main(argv: list[str] | None = None) -> int:
 
     shots = (args.screenshots or html_dir.parent / "screenshots").resolve()
     shots.mkdir(parents=True, exist_ok=True)
-    print("tolerated console patterns (external CDN resources that cannot load offline):")
-    for pattern in EXTERNAL_RESOURCE_PATTERNS:
-        print(f"    {pattern}")
-
     server, base = serve(html_dir)
     profile = Path(tempfile.mkdtemp(prefix="quadlab-chromium-"))
     driver = None
