@@ -88,6 +88,22 @@ def _configs(args):
     return experiment_configs(args.experiment, quick=True if args.quick else None)
 
 
+def _status_summary(table) -> str:
+    """One paragraph under the status table: counts, and the sweep's throughput so far."""
+    counts = table["state"].value_counts()
+    parts = [f"{int(counts.get(k, 0))} {k}" for k in ("done", "partial", "missing")]
+    lines = [f"{len(table)} runs: " + ", ".join(parts)]
+    steps = float(table["steps"].sum())
+    wall_h = float(table["wall_min"].sum()) / 60
+    total = float(table["total_steps"].sum())
+    lines.append(f"steps trained: {steps:,.0f} of {total:,.0f} ({100 * steps / total:.0f} %)"
+                 + (f" in {wall_h:.1f} run-hours, {steps / (wall_h * 3600):.0f} steps/s per run" if wall_h else ""))
+    done = table[table["state"] == "done"]
+    if len(done):
+        lines.append(f"finished runs: median {done['wall_min'].median():.0f} min each")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -131,9 +147,10 @@ def _dispatch(args) -> int:
         from quadlab.results import run_state
 
         table = pd.DataFrame([run_state(c, args.results, args.cache) for c in _configs(args)])
+        table["wall_min"] = (table.pop("wall_s").astype(float) / 60).round(1)
         with pd.option_context("display.width", 160, "display.max_rows", 500):
             print(table.drop(columns=["run_id"]).to_string(index=False))
-        print(table["state"].value_counts().to_string())
+        print(_status_summary(table))
         return 0
     if args.command == "evaluate":
         import pandas as pd
