@@ -252,6 +252,47 @@ class PlanarQuadrupedEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
 
+    # -- exact checkpoints ---------------------------------------------------------------
+
+    def get_state(self) -> dict[str, Any]:
+        """Everything that decides how the episode goes on: MuJoCo's integration state
+        (time, positions, velocities, controls, the solver's warm start), its warning
+        counters, the step counter, the gait's delay line and the random generator.
+        Arrays and JSON-able values only; :meth:`set_state` puts it back, after which the
+        environment continues exactly as it would have."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        physics = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, physics, spec)
+        return {
+            "physics": physics,
+            "warnings": np.array([w.number for w in self.data.warning], dtype=np.int64),
+            "delay_line": self._mapper.delay_line,
+            "steps": int(self._steps),
+            "diverged": bool(self._diverged),
+            "warnings_at_reset": int(getattr(self, "_warnings_at_reset", 0)),
+            "rng": self.np_random.bit_generator.state,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a state taken with :meth:`get_state` (of an environment with the same
+        model and gait)."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        physics = np.asarray(state["physics"], dtype=np.float64)
+        if physics.shape != (mujoco.mj_stateSize(self.model, spec),):
+            raise ValueError(f"physics state has shape {physics.shape}, this model needs "
+                             f"({mujoco.mj_stateSize(self.model, spec)},)")
+        warnings = np.asarray(state["warnings"])
+        if warnings.shape != (len(self.data.warning),):
+            raise ValueError(f"warnings must have shape ({len(self.data.warning)},), got {warnings.shape}")
+        self._mapper.delay_line = state["delay_line"]  # checks its shape before anything changes
+        mujoco.mj_setState(self.model, self.data, physics, spec)
+        for warning, number in zip(self.data.warning, warnings):
+            warning.number = int(number)
+        self._steps = int(state["steps"])
+        self._diverged = bool(state["diverged"])
+        self._warnings_at_reset = int(state["warnings_at_reset"])
+        self.np_random.bit_generator.state = state["rng"]
+
     # -- helpers -------------------------------------------------------------------------
 
     def _bad_state_warnings(self) -> int:

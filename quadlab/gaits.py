@@ -96,6 +96,20 @@ class GaitMapper:
         for _ in range(self._history.maxlen or 1):
             self._history.append(zero)
 
+    @property
+    def delay_line(self) -> np.ndarray:
+        """The actions held for the delayed term, oldest first (a copy)."""
+        return np.array(list(self._history), dtype=np.float64)
+
+    @delay_line.setter
+    def delay_line(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions, dtype=np.float64)
+        expected = (self._history.maxlen, self.gait.action_dim)
+        if actions.shape != expected:
+            raise ValueError(f"delay line must have shape {expected}, got {actions.shape}")
+        self._history.clear()
+        self._history.extend(row.copy() for row in actions)
+
     def __call__(self, action: np.ndarray) -> np.ndarray:
         """Map an action with entries in [-1, 1] to the 12 controls."""
         gait = self.gait

@@ -212,7 +212,10 @@ class Checkpoints:
 
     Each checkpoint is written into its own folder ``step-N``; the file ``latest.json`` (written
     atomically) names the complete one, so a kill while saving leaves the previous checkpoint
-    in force.
+    in force. A checkpoint also holds the training environment's state and the random
+    generators' states (``resume.json``, ``resume.npz``), taken between two environment
+    steps, so that a resumed run continues exactly as the uninterrupted run would have.
+    Older checkpoints without them resume from a fresh episode instead.
     """
 
     def __init__(self, root: Path) -> None:
@@ -233,6 +236,7 @@ class Checkpoints:
         folder.mkdir(parents=True)
         model.save(folder / "model.zip")
         _save_replay_buffer(model.replay_buffer, folder / "replay.npz")
+        _save_resume_state(model, folder)
         pd.DataFrame(history, columns=HISTORY_COLUMNS).to_csv(folder / "history.csv", index=False,
                                                               float_format="%.8g")
         atomic_write_json(folder / "state.json", {"timesteps": steps, "wall_time": wall_time})
@@ -245,8 +249,13 @@ class Checkpoints:
     def load(self, folder: Path, env: PlanarQuadrupedEnv):
         from stable_baselines3 import SAC
 
-        model = SAC.load(folder / "model.zip", env=env, device="cpu")
+        exact = (folder / "resume.json").exists()
+        # With the saved state, keep the observation the model was about to act on instead
+        # of starting a new episode (SB3 would otherwise reset the environment).
+        model = SAC.load(folder / "model.zip", env=env, device="cpu", force_reset=not exact)
         _load_replay_buffer(model.replay_buffer, folder / "replay.npz")
+        if exact:
+            _load_resume_state(model, folder)
         history = pd.read_csv(folder / "history.csv").to_dict("records")
         state = json.loads((folder / "state.json").read_text())
         return model, history, float(state["wall_time"])
@@ -285,11 +294,46 @@ def _load_replay_buffer(buffer, path: Path) -> None:
         buffer.full = bool(z["full"])
 
 
+def _save_resume_state(model, folder: Path) -> None:
+    import torch
+
+    env_state = model.get_env().envs[0].unwrapped.get_state()
+    kind, keys, pos, has_gauss, cached = np.random.get_state()
+    arrays = {"physics": env_state.pop("physics"), "warnings": env_state.pop("warnings"),
+              "delay_line": env_state.pop("delay_line"), "numpy_keys": keys,
+              "torch_rng": torch.get_rng_state().numpy()}
+    tmp = folder / "resume.tmp.npz"
+    np.savez(tmp, **arrays)
+    tmp.replace(folder / "resume.npz")
+    atomic_write_json(folder / "resume.json", {
+        "env": env_state,
+        "numpy_global": {"kind": kind, "pos": int(pos), "has_gauss": int(has_gauss), "cached_gaussian": float(cached)},
+        "action_space_rng": model.action_space.np_random.bit_generator.state,
+    })
+
+
+def _load_resume_state(model, folder: Path) -> None:
+    import torch
+
+    state = json.loads((folder / "resume.json").read_text())
+    with np.load(folder / "resume.npz") as z:
+        arrays = {name: z[name] for name in z.files}
+    env = model.get_env()
+    env.reset()  # the Monitor and VecEnv bookkeeping of a started episode; its state is replaced next
+    env.envs[0].unwrapped.set_state({**state["env"], "physics": arrays["physics"], "warnings": arrays["warnings"],
+                                     "delay_line": arrays["delay_line"]})
+    g = state["numpy_global"]
+    # SAC.load re-seeded the global generators; put back where training had got to.
+    np.random.set_state((g["kind"], arrays["numpy_keys"], g["pos"], g["has_gauss"], g["cached_gaussian"]))
+    torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
+    model.action_space.np_random.bit_generator.state = state["action_space_rng"]
+
+
 # -- training -----------------------------------------------------------------------------
 
 
 def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints, clock: dict,
-              progress: bool, position: int):
+              progress: bool, position: int, resumed_at: int | None = None):
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
 
@@ -309,9 +353,15 @@ def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints,
                 history.extend(rows)
                 checkpoints.write_progress(steps, clock["elapsed"]())
                 self.bar.set_postfix(distance=f"{np.mean([r['distance'] for r in rows]):.1f}")
-            if steps % cfg.checkpoint_every == 0 and steps < cfg.total_steps:
-                checkpoints.save(self.model, history, clock["elapsed"]())
             return True
+
+        def _on_rollout_start(self) -> None:
+            # Between two environment steps (train_freq=1: before each one) the model, its
+            # replay buffer, the environment and the random generators agree; in _on_step
+            # the step's transition and gradient update are still to come.
+            steps = int(self.model.num_timesteps)
+            if steps % cfg.checkpoint_every == 0 and 0 < steps < cfg.total_steps and steps != resumed_at:
+                checkpoints.save(self.model, history, clock["elapsed"]())
 
         def _on_training_end(self) -> None:
             self.bar.close()
@@ -352,7 +402,8 @@ def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | N
     remaining = cfg.total_steps - int(model.num_timesteps)
     if remaining > 0:
         model.learn(total_timesteps=remaining, reset_num_timesteps=latest is None,
-                    callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position))
+                    callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position,
+                                       resumed_from[-1] if resumed_from else None))
     train_wall = clock["elapsed"]()
 
     _, rollouts = evaluate_policy_rows(model, eval_env, cfg, cfg.total_steps, train_wall, return_rollouts=True)

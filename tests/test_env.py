@@ -201,3 +201,33 @@ def test_gait_map_validation():
         GaitMap("bad", np.zeros((11, 6)))
     with pytest.raises(ValueError, match="delay"):
         make_gait("delayed-gallop", delay=-2)
+
+
+@pytest.mark.parametrize("gait", ["trot", "delayed-gallop"])
+def test_get_state_and_set_state_continue_an_episode_exactly(gait):
+    a, b = PlanarQuadrupedEnv(gait=gait), PlanarQuadrupedEnv(gait=gait)
+    rng = np.random.default_rng(0)
+    a.reset(seed=1)
+    for _ in range(23):
+        a.step(rng.uniform(-1, 1, a.action_space.shape))
+    b.reset(seed=7)  # another episode entirely
+    b.set_state(a.get_state())
+    for _ in range(40):
+        action = rng.uniform(-1, 1, a.action_space.shape)
+        (oa, ra, *_), (ob, rb, *_) = a.step(action), b.step(action)
+        np.testing.assert_array_equal(oa, ob)
+        assert ra == rb
+    assert a.np_random.random() == b.np_random.random(), "the generator continues too"
+
+
+def test_set_state_refuses_a_state_of_another_shape():
+    env = PlanarQuadrupedEnv(gait="delayed-gallop")
+    env.reset(seed=0)
+    state = env.get_state()
+    with pytest.raises(ValueError, match="physics state has shape"):
+        env.set_state({**state, "physics": state["physics"][:-1]})
+    before = env.get_state()["physics"].copy()
+    moved = {**state, "physics": state["physics"] + 1.0}
+    with pytest.raises(ValueError, match="delay line must have shape"):
+        env.set_state({**moved, "delay_line": state["delay_line"][:1]})
+    np.testing.assert_array_equal(env.get_state()["physics"], before)  # nothing half-restored

@@ -73,6 +73,47 @@ def test_identical_seeds_give_identical_histories(tmp_path):
     assert not np.allclose(h3["distance"], histories[0]["distance"])
 
 
+class _Killed(Exception):
+    pass
+
+
+@pytest.mark.parametrize("gait", ["gallop", "delayed-gallop"])
+def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch, gait):
+    """Interrupted right after a checkpoint in the middle of an episode (step 250 of
+    100-step episodes) and resumed, a run ends with the same history and the same policy,
+    bit for bit, as the uninterrupted run."""
+    import dataclasses
+
+    import torch
+
+    from quadlab import training
+
+    torch.set_num_threads(1)
+    cfg = dataclasses.replace(quick(gait=gait, seed=2), checkpoint_every=250)
+    train_run(cfg, tmp_path / "straight", tmp_path / "cache-straight", progress=False)
+
+    original = training.Checkpoints.save
+
+    def save_then_die(self, model, history, wall_time):
+        folder = original(self, model, history, wall_time)
+        raise _Killed(folder)
+
+    monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
+    with pytest.raises(_Killed):
+        train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
+    saved = tmp_path / "cache-resumed" / "checkpoints" / cfg.run_id / "step-250"
+    assert (saved / "resume.json").exists() and (saved / "resume.npz").exists()
+    monkeypatch.setattr(training.Checkpoints, "save", original)
+    manifest = train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
+    assert manifest["timings"]["resumed_from_steps"] == [250]
+
+    straight, resumed = (tmp_path / name / cfg.run_id for name in ("straight", "resumed"))
+    pd.testing.assert_frame_equal(pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
+                                  pd.read_csv(resumed / "history.csv").drop(columns="wall_time"))
+    a, b = (load_policy(folder).state_dict() for folder in (straight, resumed))
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
 def test_tampered_results_are_refused(one_run, tmp_path):
     import shutil
 
