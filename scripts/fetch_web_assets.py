@@ -55,8 +55,9 @@ PACKAGES: list[dict] = [
         "strip": "package/",
     },
     {
-        "name": "@jupyter-widgets/html-manager", "version": "1.0.6", "license": "BSD-3-Clause",
-        "integrity": "sha512-+Mn+Ra8wyIHrYaUpfmf9A3dsLkt/NuwzPQN8sthdxBD35VV5cOJbpmgMhNR27n/rmP3mKyEe0PWCJrtZrXTXDQ==",
+        # The release that goes with the pinned ipywidgets 8.1.9 (myst-nb's default is 1.0.6).
+        "name": "@jupyter-widgets/html-manager", "version": "1.0.15", "license": "BSD-3-Clause",
+        "integrity": "sha512-5thBIV6ymNgmPVOHvzx+gGy8ZSKmSazhtGw4/c4xJDVzRhG9PTeQsRjF3FUTopvFi//SABeNz1yp47bCrJ3CQA==",
         "target": "html-manager",
         # The AMD bundle (the widget models and views built in) and the icon fonts it
         # references next to itself.
