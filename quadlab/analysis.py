@@ -340,8 +340,7 @@ def bootstrap_coverage(n_values: int, groups: int = 1, trials: int = 2000, n_boo
     A method with honest intervals would give ``level``; with a handful of values the
     percentile bootstrap gives intervals that are too narrow.
     """
-    if not isinstance(n_values, (int, np.integer)) or n_values < 2:
-        raise ValueError(f"n_values must be an integer >= 2, got {n_values!r}")
+    integer("n_values", n_values, minimum=2)
     if groups not in (1, 2):
         raise ValueError(f"groups must be 1 or 2, got {groups!r}")
     integer("trials", trials)
