@@ -210,9 +210,7 @@ def convergence_summary(history: pd.DataFrame, metric: str = "distance", fractio
 
 def _check_boot(n_boot: int, level: float) -> None:
     integer("n_boot", n_boot)
-    finite_number("level", level, above=0, maximum=1)
-    if level == 1:
-        raise ValueError(f"level must be in (0, 1), got {level!r}")
+    finite_number("level", level, above=0, below=1)
 
 
 def _percentiles(replicates: np.ndarray, level: float) -> tuple[float, float]:

@@ -13,12 +13,12 @@ import numpy as np
 
 
 def finite_number(name: str, value: Any, minimum: float | None = None, *, above: float | None = None,
-                  maximum: float | None = None) -> float:
-    """``value`` as a float, which must be finite, ``>= minimum``, ``> above`` and
-    ``<= maximum`` (each bound only when given). Booleans are refused: ``True`` is not a
-    speed."""
-    allowed = "a finite number" + "".join(
-        f" {op} {bound:g}" for op, bound in ((">=", minimum), (">", above), ("<=", maximum)) if bound is not None)
+                  maximum: float | None = None, below: float | None = None) -> float:
+    """``value`` as a float, which must be finite, ``>= minimum``, ``> above``,
+    ``<= maximum`` and ``< below`` (each bound only when given). Booleans are refused:
+    ``True`` is not a speed."""
+    bounds = ((">=", minimum), (">", above), ("<=", maximum), ("<", below))
+    allowed = "a finite number" + "".join(f" {op} {bound:g}" for op, bound in bounds if bound is not None)
     if isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
     try:
@@ -26,7 +26,8 @@ def finite_number(name: str, value: Any, minimum: float | None = None, *, above:
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {allowed}, got {value!r}") from None
     if (not math.isfinite(number) or (minimum is not None and number < minimum)
-            or (above is not None and number <= above) or (maximum is not None and number > maximum)):
+            or (above is not None and number <= above) or (maximum is not None and number > maximum)
+            or (below is not None and number >= below)):
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
     return number
 
