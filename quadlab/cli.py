@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -88,8 +89,9 @@ def _configs(args):
     return experiment_configs(args.experiment, quick=True if args.quick else None)
 
 
-def _status_summary(table) -> str:
-    """One paragraph under the status table: counts, and the sweep's throughput so far."""
+def _status_summary(table, workers: int | None = None) -> str:
+    """One paragraph under the status table: counts, the sweep's throughput so far, and the
+    wall time left if ``workers`` runs (default: one per core) keep that per-run rate."""
     counts = table["state"].value_counts()
     parts = [f"{int(counts.get(k, 0))} {k}" for k in ("done", "partial", "missing")]
     lines = [f"{len(table)} runs: " + ", ".join(parts)]
@@ -101,6 +103,12 @@ def _status_summary(table) -> str:
     done = table[table["state"] == "done"]
     if len(done):
         lines.append(f"finished runs: median {done['wall_min'].median():.0f} min each")
+    left = total - steps
+    if wall_h and left > 0:
+        workers = workers or os.cpu_count() or 1
+        hours = left / (steps / (wall_h * 3600) * workers) / 3600
+        lines.append(f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at that rate "
+                     f"with {workers} runs at a time")
     return "\n".join(lines)
 
 

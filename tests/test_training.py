@@ -233,11 +233,13 @@ def test_status_summary_counts_runs_and_reports_throughput():
     table = pd.DataFrame({"state": ["done", "done", "partial", "missing"],
                           "steps": [400_000, 400_000, 100_000, 0], "total_steps": [400_000] * 4,
                           "wall_min": [90.0, 110.0, 25.0, 0.0]})
-    lines = _status_summary(table).splitlines()
+    lines = _status_summary(table, workers=2).splitlines()
     assert lines[0] == "4 runs: 2 done, 1 partial, 1 missing"
     # 900k steps in 225 run-minutes = 3.75 run-hours: 66.7 steps/s per run
     assert lines[1] == "steps trained: 900,000 of 1,600,000 (56 %) in 3.8 run-hours, 67 steps/s per run"
     assert lines[2] == "finished runs: median 100 min each"
+    # 700k steps left at 2 x 66.7 steps/s: 5250 s
+    assert lines[3] == "left: 700,000 steps, about 1.5 h of wall time at that rate with 2 runs at a time"
     nothing = table.assign(state="missing", steps=0, wall_min=0.0)
     assert _status_summary(nothing).splitlines() == ["4 runs: 0 done, 0 partial, 4 missing",
                                                      "steps trained: 0 of 1,600,000 (0 %)"]
