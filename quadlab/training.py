@@ -228,7 +228,9 @@ class Checkpoints:
         folder = self.root / json.loads(pointer.read_text())["folder"]
         return folder if folder.exists() else None
 
-    def save(self, model, history: list[dict], wall_time: float) -> Path:
+    def save(self, model, history: list[dict], wall_time: float, segments: list[dict] | None = None) -> Path:
+        """Write a checkpoint; ``segments`` is the run's training provenance so far (see
+        :func:`train_run`), carried over to the manifest of the finished run."""
         steps = int(model.num_timesteps)
         folder = self.root / f"step-{steps}"
         if folder.exists():
@@ -239,7 +241,8 @@ class Checkpoints:
         _save_resume_state(model, folder)
         pd.DataFrame(history, columns=HISTORY_COLUMNS).to_csv(folder / "history.csv", index=False,
                                                               float_format="%.8g")
-        atomic_write_json(folder / "state.json", {"timesteps": steps, "wall_time": wall_time})
+        atomic_write_json(folder / "state.json", {"timesteps": steps, "wall_time": wall_time,
+                                                  "segments": segments or []})
         previous = self.latest()
         atomic_write_json(self.root / "latest.json", {"folder": folder.name, "timesteps": steps})
         if previous is not None and previous != folder:
@@ -258,7 +261,9 @@ class Checkpoints:
             _load_resume_state(model, folder)
         history = pd.read_csv(folder / "history.csv").to_dict("records")
         state = json.loads((folder / "state.json").read_text())
-        return model, history, float(state["wall_time"])
+        # Checkpoints from before segments were recorded: the first segment is unknown.
+        segments = state.get("segments") or [{"started": None, "from_steps": 0, "commit": None}]
+        return model, history, float(state["wall_time"]), segments
 
     def write_progress(self, steps: int, wall_time: float) -> None:
         """A small note of how far a running run is (read by ``quadlab status``)."""
@@ -333,7 +338,7 @@ def _load_resume_state(model, folder: Path) -> None:
 
 
 def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints, clock: dict,
-              progress: bool, position: int, resumed_at: int | None = None):
+              progress: bool, position: int, segments: list[dict], resumed_at: int | None = None):
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
 
@@ -361,7 +366,7 @@ def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints,
             # the step's transition and gradient update are still to come.
             steps = int(self.model.num_timesteps)
             if steps % cfg.checkpoint_every == 0 and 0 < steps < cfg.total_steps and steps != resumed_at:
-                checkpoints.save(self.model, history, clock["elapsed"]())
+                checkpoints.save(self.model, history, clock["elapsed"](), segments)
 
         def _on_training_end(self) -> None:
             self.bar.close()
@@ -388,30 +393,34 @@ def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | N
     checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
     env, eval_env = make_env(cfg), make_env(cfg)
     latest = checkpoints.latest()
-    resumed_from: list[int] = []
     if latest is not None:
-        model, history, wall_before = checkpoints.load(latest, env)
-        resumed_from.append(int(model.num_timesteps))
+        model, history, wall_before, segments = checkpoints.load(latest, env)
     else:
-        model, history, wall_before = make_sac(cfg, env), [], 0.0
+        model, history, wall_before, segments = make_sac(cfg, env), [], 0.0, []
     start = time.perf_counter()
     clock = {"elapsed": lambda: wall_before + time.perf_counter() - start}
-    started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     commit = results.git_commit()  # the code that trains, not whatever is checked out at the end
+    # One segment per process that trained the run: when it started, from which step, and
+    # with which code, so a run resumed across sessions records every commit it ran under.
+    resumed_at = int(model.num_timesteps) if latest is not None else None
+    segments = [*segments, {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                            "from_steps": int(model.num_timesteps), "commit": commit}]
 
     remaining = cfg.total_steps - int(model.num_timesteps)
     if remaining > 0:
         model.learn(total_timesteps=remaining, reset_num_timesteps=latest is None,
                     callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position,
-                                       resumed_from[-1] if resumed_from else None))
+                                       segments, resumed_at))
     train_wall = clock["elapsed"]()
 
     _, rollouts = evaluate_policy_rows(model, eval_env, cfg, cfg.total_steps, train_wall, return_rollouts=True)
     manifest = results.write_run(
         final, cfg, model, history, rollouts, commit=commit,
-        timings={"started": started, "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        timings={"started": segments[0]["started"] or segments[-1]["started"],
+                 "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                  "train_wall_s": train_wall, "steps_per_s": cfg.total_steps / train_wall if train_wall else None,
-                 "torch_threads": torch.get_num_threads(), "resumed_from_steps": resumed_from},
+                 "torch_threads": torch.get_num_threads(),
+                 "resumed_from_steps": [seg["from_steps"] for seg in segments[1:]], "segments": segments},
     )
     checkpoints.clear()
     return manifest

@@ -94,24 +94,63 @@ def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch
 
     original = training.Checkpoints.save
 
-    def save_then_die(self, model, history, wall_time):
-        folder = original(self, model, history, wall_time)
+    def save_then_die(self, *args):
+        folder = original(self, *args)
         raise _Killed(folder)
 
+    # killed right after the checkpoint at 250, resumed, killed again after the one at 500
     monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
-    with pytest.raises(_Killed):
-        train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
-    saved = tmp_path / "cache-resumed" / "checkpoints" / cfg.run_id / "step-250"
-    assert (saved / "resume.json").exists() and (saved / "resume.npz").exists()
+    for steps in (250, 500):
+        with pytest.raises(_Killed):
+            train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
+        saved = tmp_path / "cache-resumed" / "checkpoints" / cfg.run_id / f"step-{steps}"
+        assert (saved / "resume.json").exists() and (saved / "resume.npz").exists()
     monkeypatch.setattr(training.Checkpoints, "save", original)
     manifest = train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
-    assert manifest["timings"]["resumed_from_steps"] == [250]
+    timings = manifest["timings"]
+    assert timings["resumed_from_steps"] == [250, 500]
+    # every process that trained the run is on record, with the code it ran
+    segments = timings["segments"]
+    assert [seg["from_steps"] for seg in segments] == [0, 250, 500]
+    assert all(seg["commit"] == manifest["git_commit"] for seg in segments)
+    assert timings["started"] == segments[0]["started"] <= segments[2]["started"]
 
     straight, resumed = (tmp_path / name / cfg.run_id for name in ("straight", "resumed"))
     pd.testing.assert_frame_equal(pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
                                   pd.read_csv(resumed / "history.csv").drop(columns="wall_time"))
     a, b = (load_policy(folder).state_dict() for folder in (straight, resumed))
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_a_checkpoint_from_before_segments_and_exact_resume_still_resumes(tmp_path, monkeypatch):
+    """Checkpoints written by older code (no environment/generator state, no segments in
+    state.json) resume from a fresh episode, and the manifest says the first segment's
+    start and code are unknown instead of inventing them."""
+    import dataclasses
+
+    from quadlab import training
+
+    cfg = dataclasses.replace(quick(seed=4), checkpoint_every=250)
+    original = training.Checkpoints.save
+
+    def save_then_die(self, *args):
+        raise _Killed(original(self, *args))
+
+    monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
+    with pytest.raises(_Killed) as killed:
+        train_run(cfg, tmp_path / "results", tmp_path / "cache", progress=False)
+    folder = killed.value.args[0]
+    for name in ("resume.json", "resume.npz"):
+        (folder / name).unlink()
+    state = json.loads((folder / "state.json").read_text())
+    (folder / "state.json").write_text(json.dumps({k: state[k] for k in ("timesteps", "wall_time")}))
+    monkeypatch.setattr(training.Checkpoints, "save", original)
+    manifest = train_run(cfg, tmp_path / "results", tmp_path / "cache", progress=False)
+    timings = manifest["timings"]
+    assert timings["resumed_from_steps"] == [250]
+    assert timings["segments"][0] == {"started": None, "from_steps": 0, "commit": None}
+    assert timings["started"] == timings["segments"][1]["started"] is not None
+    assert len(load_history([cfg], tmp_path / "results")) > 0
 
 
 def test_tampered_results_are_refused(one_run, tmp_path):
