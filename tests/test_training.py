@@ -77,6 +77,20 @@ class _Killed(Exception):
     pass
 
 
+def _die_after_each_checkpoint(monkeypatch):
+    """Make every checkpoint the last act of its process (raises _Killed with the folder);
+    returns the real ``Checkpoints.save`` to put back."""
+    from quadlab import training
+
+    original = training.Checkpoints.save
+
+    def save_then_die(self, *args):
+        raise _Killed(original(self, *args))
+
+    monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
+    return original
+
+
 @pytest.mark.parametrize("gait", ["gallop", "delayed-gallop"])
 def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch, gait):
     """Interrupted right after a checkpoint in the middle of an episode (step 250 of
@@ -92,14 +106,8 @@ def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch
     cfg = dataclasses.replace(quick(gait=gait, seed=2), checkpoint_every=250)
     train_run(cfg, tmp_path / "straight", tmp_path / "cache-straight", progress=False)
 
-    original = training.Checkpoints.save
-
-    def save_then_die(self, *args):
-        folder = original(self, *args)
-        raise _Killed(folder)
-
     # killed right after the checkpoint at 250, resumed, killed again after the one at 500
-    monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
+    original = _die_after_each_checkpoint(monkeypatch)
     for steps in (250, 500):
         with pytest.raises(_Killed):
             train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
@@ -131,12 +139,7 @@ def test_a_checkpoint_from_before_segments_and_exact_resume_still_resumes(tmp_pa
     from quadlab import training
 
     cfg = dataclasses.replace(quick(seed=4), checkpoint_every=250)
-    original = training.Checkpoints.save
-
-    def save_then_die(self, *args):
-        raise _Killed(original(self, *args))
-
-    monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
+    original = _die_after_each_checkpoint(monkeypatch)
     with pytest.raises(_Killed) as killed:
         train_run(cfg, tmp_path / "results", tmp_path / "cache", progress=False)
     folder = killed.value.args[0]
