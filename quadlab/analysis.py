@@ -365,15 +365,21 @@ def bootstrap_coverage(n_values: int, groups: int = 1, trials: int = 2000, n_boo
 # --------------------------------------------------------------------------- claims
 
 
-def verdict(lo: float, hi: float, expected_sign: int, n_seeds: int, null: float = 0.0) -> str:
+#: Seeds per group a verdict needs: the paper's design. Fewer give intervals that hold little or
+#: none of the seed-to-seed spread (chapter 6 measures how often even three miss).
+MIN_SEEDS_FOR_VERDICT = 3
+
+
+def verdict(lo: float, hi: float, expected_sign: int, n_seeds: int, null: float = 0.0,
+            min_seeds: int = MIN_SEEDS_FOR_VERDICT) -> str:
     """"confirmed" if the CI ``[lo, hi]`` lies beyond ``null`` on the expected side,
-    "contradicted" if it lies beyond it on the other side, else "not resolved with N seeds"
-    (also with fewer than two seeds, whose interval holds no seed-to-seed spread);
-    "no data" without a number."""
+    "contradicted" if it lies beyond it on the other side, else "not resolved with N seeds";
+    also "not resolved with N seeds" whatever the CI while ``n_seeds < min_seeds`` (a partial
+    sweep), and "no data" without a number."""
     if n_seeds == 0 or not (math.isfinite(lo) and math.isfinite(hi)):
         return NO_DATA
     unresolved = f"not resolved with {n_seeds} seed{'s' if n_seeds != 1 else ''}"
-    if n_seeds < 2:
+    if n_seeds < max(min_seeds, 2):  # one seed holds no seed-to-seed spread at all
         return unresolved
     lo_s, hi_s = sorted((expected_sign * (lo - null), expected_sign * (hi - null)))
     if lo_s > 0:
@@ -386,12 +392,10 @@ def verdict(lo: float, hi: float, expected_sign: int, n_seeds: int, null: float 
 def _claim_row(claim: str, experiment: str, metric: str, statistic: str, comparison: str,
                expected_sign: int, est: tuple[float, float, float], n_a: int, n_b: int,
                null: float = 0.0) -> dict[str, Any]:
-    effect, lo, hi = est
-    n = min(n_a, n_b)
+    effect, lo, hi = est  # the verdict is added by claims_table, which knows min_seeds
     return {"claim": claim, "experiment": experiment, "metric": metric, "statistic": statistic,
             "comparison": comparison, "expected_sign": expected_sign, "null": null,
-            "effect": effect, "ci_lo": lo, "ci_hi": hi, "n_runs_a": n_a, "n_runs_b": n_b,
-            "verdict": verdict(lo, hi, expected_sign, n, null)}
+            "effect": effect, "ci_lo": lo, "ci_hi": hi, "n_runs_a": n_a, "n_runs_b": n_b}
 
 
 def _short(condition: str) -> str:
@@ -461,7 +465,8 @@ def _gait_fraction_rows(history: pd.DataFrame, rollouts: Mapping[str, Sequence[R
 
 
 def claims_table(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]] | None = None,
-                 window: int = 10, n_boot: int = 10_000, seed: int = 0) -> pd.DataFrame:
+                 window: int = 10, n_boot: int = 10_000, seed: int = 0,
+                 min_seeds: int = MIN_SEEDS_FOR_VERDICT) -> pd.DataFrame:
     """One row per claim of the paper, with the effect, its 95 % CI and a verdict.
 
     Columns: ``claim, experiment, metric, statistic, comparison, expected_sign, null, effect,
@@ -469,8 +474,9 @@ def claims_table(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]
     ``comparison`` (or a fraction, for the gait rows); the claim holds if its sign is
     ``expected_sign``. Verdicts (see :func:`verdict`): "confirmed" when the CI excludes
     ``null`` on the expected side, "contradicted" when it excludes it on the other side,
-    "not resolved with N seeds" (N = the smaller group) otherwise, "no data" when a condition
-    has no finished run yet.
+    "not resolved with N seeds" (N = the smaller group) otherwise, and also whenever a group
+    has fewer than ``min_seeds`` runs (the paper's 3, so a partial sweep resolves nothing
+    early), "no data" when a condition has no finished run yet.
 
     1. Gait specification speeds up learning (Fig. 2): AUC of distance, spec - none (+), and
        steps to 90 % of the final distance, none - spec (+); per-run values, bootstrap over seeds.
@@ -492,6 +498,7 @@ def claims_table(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]
     Final values are the last ``window`` evaluations of each run, episode by episode, with
     the hierarchical bootstrap (:func:`hierarchical_bootstrap_diff`).
     """
+    integer("min_seeds", min_seeds)
     rows: list[dict[str, Any]] = []
     conv = convergence(history, "distance", 0.9, window)
     none, gallop3, trot3 = "none-v3-default", "gallop-v3-default", "trot-v3-default"
@@ -521,7 +528,10 @@ def claims_table(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]
     for metric in ("energy_index", "energy_per_metre", "cost_of_transport"):
         rows.append(_final_diff("more spring effect uses less energy (max than min)", "springs",
                                 history, metric, smax, smin, -1, window, n_boot, seed))
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    out["verdict"] = [verdict(r.ci_lo, r.ci_hi, r.expected_sign, min(r.n_runs_a, r.n_runs_b),
+                              r.null, min_seeds) for r in out.itertuples()]
+    return out
 
 
 # --------------------------------------------------------------------------- gaits

@@ -243,6 +243,14 @@ def test_verdict_rules():
     assert A.verdict(math.nan, math.nan, +1, 0) == "no data"
 
 
+def test_verdict_waits_for_min_seeds():
+    assert A.MIN_SEEDS_FOR_VERDICT == 3  # the paper's design
+    assert A.verdict(1, 2, +1, 2) == "not resolved with 2 seeds"
+    assert A.verdict(-2, -1, +1, 2) == "not resolved with 2 seeds"
+    assert A.verdict(1, 2, +1, 2, min_seeds=2) == "confirmed"
+    assert A.verdict(1, 2, +1, 1, min_seeds=1) == "not resolved with 1 seed"  # never from one seed
+
+
 def paper_history(direction: int, seed_spread: float = 0.5, rng_seed: int = 0) -> pd.DataFrame:
     """Every paper condition; ``direction=+1`` makes every claim clearly true, -1 clearly false,
     0 makes all conditions equal."""
@@ -286,6 +294,16 @@ def test_overlapping_conditions_are_not_resolved():
     claims = A.claims_table(paper_history(0, seed_spread=20.0), n_boot=2000)
     final = claims[claims["statistic"].isin(["final", "auc"])]
     assert (final["verdict"] == "not resolved with 3 seeds").all(), final[["comparison", "verdict"]]
+
+
+def test_claims_wait_for_min_seeds_per_group():
+    h = paper_history(+1)
+    two_seeds = h[h["seed"] < 2]
+    claims = A.claims_table(two_seeds, n_boot=500)
+    assert (claims["verdict"] == "not resolved with 2 seeds").all(), claims[["comparison", "verdict"]]
+    assert (A.claims_table(two_seeds, n_boot=500, min_seeds=2)["verdict"] == "confirmed").all()
+    with pytest.raises(ValueError, match="min_seeds"):
+        A.claims_table(h, n_boot=100, min_seeds=0)
 
 
 def test_missing_conditions_give_no_data_rows():
