@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 
@@ -90,7 +89,9 @@ def bench_train(steps: int = 3000, workers: int | None = None) -> dict[str, floa
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    workers = workers or os.cpu_count() or 1
+    from quadlab.sweep import default_workers
+
+    workers = workers or default_workers()
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(1, mp_context=ctx) as pool:
         single = pool.submit(_train_worker, (steps, None, 0)).result()

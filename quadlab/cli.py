@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -92,6 +91,8 @@ def _configs(args):
 def _status_summary(table, workers: int | None = None) -> str:
     """One paragraph under the status table: counts, the sweep's throughput so far, and the
     wall time left if ``workers`` runs (default: one per core) keep that per-run rate."""
+    from quadlab.sweep import default_workers
+
     counts = table["state"].value_counts()
     parts = [f"{int(counts.get(k, 0))} {k}" for k in ("done", "partial", "missing")]
     lines = [f"{len(table)} runs: " + ", ".join(parts)]
@@ -105,7 +106,7 @@ def _status_summary(table, workers: int | None = None) -> str:
         lines.append(f"finished runs: median {done['wall_min'].median():.0f} min each")
     left = total - steps
     if wall_h and left > 0:
-        workers = workers or os.cpu_count() or 1
+        workers = workers or default_workers()
         hours = left / (steps / (wall_h * 3600) * workers) / 3600
         lines.append(f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at that rate "
                      f"with {workers} runs at a time")

@@ -56,6 +56,11 @@ def pending_runs(configs: list[RunConfig], results_dir: Path) -> list[RunConfig]
     return todo
 
 
+def default_workers() -> int:
+    """Runs at a time when none is asked for: one single-threaded process per core."""
+    return os.cpu_count() or 1
+
+
 def sweep(configs: list[RunConfig], results_dir: str | Path = "results", cache_dir: str | Path | None = None,
           workers: int | None = None, backend: str = "local", address: str | None = None,
           progress: bool = True, on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
@@ -76,7 +81,7 @@ def sweep(configs: list[RunConfig], results_dir: str | Path = "results", cache_d
         return []
     if backend == "ray":
         return _sweep_ray(todo, results_dir, cache, address, on_done)
-    workers = min(workers or os.cpu_count() or 1, len(todo))
+    workers = min(workers or default_workers(), len(todo))
     jobs = [(cfg.to_dict(), str(results_dir), cache, progress, i % workers) for i, cfg in enumerate(todo)]
     done = []
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_worker_init) as pool:
