@@ -142,13 +142,17 @@ def _dispatch(args) -> int:
         return 0
     if args.command == "sweep":
         from quadlab.sweep import sweep
+        from quadlab.training import timestamp
 
+        # Time-stamped lines, so the sweep's log also gives its wall time across restarts.
         configs = _configs(args)
-        print(f"{args.experiment}: {len(configs)} runs -> {args.results}", flush=True)
+        print(f"{timestamp()} {args.experiment}: {len(configs)} runs -> {args.results}", flush=True)
         done = sweep(configs, args.results, args.cache, workers=args.workers, backend=args.backend,
                      address=args.address, progress=not args.no_progress,
-                     on_done=lambda m: print(f"done {m['run_id']} in {m['timings']['train_wall_s']:.0f} s", flush=True))
-        print(f"{len(done)} runs trained, {len(configs) - len(done)} were already complete", flush=True)
+                     on_done=lambda m: print(f"{timestamp()} done {m['run_id']} in "
+                                             f"{m['timings']['train_wall_s']:.0f} s", flush=True))
+        print(f"{timestamp()} {len(done)} runs trained, {len(configs) - len(done)} were already complete",
+              flush=True)
         return 0
     if args.command == "status":
         import pandas as pd

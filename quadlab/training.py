@@ -203,6 +203,11 @@ def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timeste
 # -- checkpoints --------------------------------------------------------------------------
 
 
+def timestamp() -> str:
+    """Local time with its UTC offset, as every manifest, checkpoint and sweep log records it."""
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
 def default_cache_dir() -> Path:
     return Path(os.environ.get("QUADLAB_CACHE", Path.home() / ".cache" / "quadlab"))
 
@@ -268,7 +273,7 @@ class Checkpoints:
     def write_progress(self, steps: int, wall_time: float) -> None:
         """A small note of how far a running run is (read by ``quadlab status``)."""
         atomic_write_json(self.root / "progress.json", {"timesteps": steps, "wall_time": wall_time,
-                                                        "updated": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+                                                        "updated": timestamp()})
 
     def progress(self) -> dict[str, Any] | None:
         path = self.root / "progress.json"
@@ -403,7 +408,7 @@ def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | N
     # One segment per process that trained the run: when it started, from which step, and
     # with which code, so a run resumed across sessions records every commit it ran under.
     resumed_at = int(model.num_timesteps) if latest is not None else None
-    segments = [*segments, {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    segments = [*segments, {"started": timestamp(),
                             "from_steps": int(model.num_timesteps), "commit": commit}]
 
     remaining = cfg.total_steps - int(model.num_timesteps)
@@ -417,7 +422,7 @@ def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | N
     manifest = results.write_run(
         final, cfg, model, history, rollouts, commit=commit,
         timings={"started": segments[0]["started"] or segments[-1]["started"],
-                 "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                 "finished": timestamp(),
                  "train_wall_s": train_wall, "steps_per_s": cfg.total_steps / train_wall if train_wall else None,
                  "torch_threads": torch.get_num_threads(),
                  "resumed_from_steps": [seg["from_steps"] for seg in segments[1:]], "segments": segments},

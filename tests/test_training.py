@@ -1,5 +1,6 @@
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -333,6 +334,10 @@ def test_sweep_survives_sigkill_and_resumes(tmp_path):
     assert any(resumed), "at least one interrupted run resumed from its checkpoint"
     assert not list(results.glob(".*")), "no temporary folder is left"
     assert f"{len(configs) - len(finished_before)} runs trained" in r.stdout
+    stamp = r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d[+-]\d{4} "  # every line is time-stamped
+    lines = r.stdout.splitlines()
+    assert lines and all(re.match(stamp + r"(\S+: \d+ runs -> |done \S+ in \d+ s|\d+ runs trained)", line)
+                         for line in lines), r.stdout
 
 
 def _free_port():
