@@ -46,7 +46,7 @@ class ResultMismatch(ValueError):
     """A stored result does not match this code or has been altered."""
 
 
-def git_commit() -> str:
+def _read_git_commit() -> str:
     root = Path(__file__).resolve().parent.parent
     try:
         out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
@@ -56,6 +56,17 @@ def git_commit() -> str:
         return out + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
+
+
+# Read once, when this process imports the library: a long-lived sweep worker keeps the code
+# it imported, so the commit checked out when a later run starts may not be the code training it.
+_COMMIT_AT_IMPORT = _read_git_commit()
+
+
+def git_commit() -> str:
+    """The git commit (``-dirty`` if ``quadlab/`` had uncommitted changes) of the code this
+    process imported, or "unknown" outside a git checkout."""
+    return _COMMIT_AT_IMPORT
 
 
 def package_versions() -> dict[str, str]:

@@ -376,3 +376,17 @@ def test_ray_backend_on_a_local_cluster(tmp_path):
         assert "2 runs trained" in r.stdout
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True, env=env, timeout=120)
+
+
+def test_git_commit_is_the_code_imported_not_a_later_checkout(monkeypatch):
+    from quadlab import results
+
+    at_import = results.git_commit()
+    assert at_import == "unknown" or re.fullmatch(r"[0-9a-f]{40}(-dirty)?", at_import)
+
+    def no_git(*args, **kwargs):  # a later checkout must not be asked
+        raise AssertionError("git_commit ran git again")
+
+    monkeypatch.setattr(results.subprocess, "run", no_git)
+    assert results.git_commit() == at_import
+
