@@ -152,6 +152,25 @@ def describe_claims(claims: pd.DataFrame) -> list[str]:
     return lines
 
 
+def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
+    """One sentence per condition of :func:`quadlab.analysis.gait_table`: how many final
+    episodes, over how many runs, carry each gait label, most common first (ties by name)."""
+    missing = {"condition", "run_id", "labels"} - set(gaits.columns)
+    if missing:
+        raise ValueError(f"gait table lacks columns {sorted(missing)}; expected the output of "
+                         "quadlab.analysis.gait_table")
+    lines = []
+    for condition, g in gaits.groupby("condition", sort=False):
+        labels = [lab.strip() for text in g["labels"] for lab in str(text).split(",") if lab.strip()]
+        counts = pd.Series(labels, dtype=str).value_counts()
+        ordered = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+        runs = g["run_id"].nunique()
+        parts = ", ".join(f"{n} {label}" for label, n in ordered)
+        lines.append(f"{condition}: {parts} ({len(labels)} final episodes of {runs} "
+                     f"run{'s' if runs != 1 else ''}).")
+    return lines
+
+
 def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
     """Number of claims rows that are ``confirmed``, ``contradicted``, ``not resolved`` (any
     "not resolved with N seeds") and ``no data``."""

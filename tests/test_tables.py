@@ -118,3 +118,20 @@ def test_left_joint_table():
     soft = tables.left_joint_table(stiffness_scale=0.25)
     ratio = soft["natural_frequency_hz"] / tables.left_joint_table()["natural_frequency_hz"]
     assert np.allclose(ratio, 0.5)
+
+
+def test_describe_gait_labels_counts_final_episodes_per_condition():
+    import pandas as pd
+
+    gaits = pd.DataFrame({
+        "run_id": ["trot-a", "trot-b", "none-a"],
+        "condition": ["trot-v3-default", "trot-v3-default", "none-v3-default"],
+        "labels": ["unclassified, unclassified, trot-like", "unclassified, pace, pace", "gallop, gallop, gallop"],
+    })
+    assert tables.describe_gait_labels(gaits) == [
+        "trot-v3-default: 3 unclassified, 2 pace, 1 trot-like (6 final episodes of 2 runs).",
+        "none-v3-default: 3 gallop (3 final episodes of 1 run).",
+    ]
+    assert tables.describe_gait_labels(gaits.iloc[0:0]) == []
+    with pytest.raises(ValueError, match="labels"):
+        tables.describe_gait_labels(gaits.drop(columns="labels"))
