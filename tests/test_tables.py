@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 from test_analysis import constant, make_history, rising
 
@@ -121,15 +122,13 @@ def test_left_joint_table():
 
 
 def test_describe_gait_labels_counts_final_episodes_per_condition():
-    import pandas as pd
-
     gaits = pd.DataFrame({
         "run_id": ["trot-a", "trot-b", "none-a"],
         "condition": ["trot-v3-default", "trot-v3-default", "none-v3-default"],
-        "labels": ["unclassified, unclassified, trot-like", "unclassified, pace, pace", "gallop, gallop, gallop"],
+        "labels": ["unclassified, unclassified, trot-like", "unclassified, half-bound, half-bound", "gallop, gallop, gallop"],
     })
     assert tables.describe_gait_labels(gaits) == [
-        "trot-v3-default: 3 unclassified, 2 pace, 1 trot-like (6 final episodes of 2 runs).",
+        "trot-v3-default: 3 unclassified, 2 half-bound, 1 trot-like (6 final episodes of 2 runs).",
         "none-v3-default: 3 gallop (3 final episodes of 1 run).",
     ]
     assert tables.describe_gait_labels(gaits.iloc[0:0]) == []
