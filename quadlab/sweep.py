@@ -42,10 +42,11 @@ def _clean_stale_temporaries(results_dir: Path) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def pending_runs(configs: list[RunConfig], results_dir: Path) -> list[RunConfig]:
+def pending_runs(configs: list[RunConfig], results_dir: str | Path) -> list[RunConfig]:
     """Runs without a complete result; complete ones are verified (a bad one raises)."""
     from quadlab.results import verify_run
 
+    results_dir = Path(results_dir)
     todo = []
     for cfg in configs:
         folder = results_dir / cfg.run_id

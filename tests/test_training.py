@@ -58,6 +58,15 @@ def test_a_finished_run_is_not_trained_again(one_run):
     assert (folder / "manifest.json").stat().st_mtime_ns == before
 
 
+def test_pending_runs_skips_finished_runs_given_a_str_or_a_path(one_run):
+    from quadlab.sweep import pending_runs
+
+    cfg, _, _, base = one_run
+    other = quick(gait="gallop", seed=3)
+    for results in (base / "results", str(base / "results")):
+        assert [c.run_id for c in pending_runs([cfg, other], results)] == [other.run_id]
+
+
 def test_identical_seeds_give_identical_histories(tmp_path):
     import torch
 
