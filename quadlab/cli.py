@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run every missing run of an experiment (resumable)")
     p.add_argument("experiment", help="gait-spec, trot-gallop, springs, paper, or a .yaml/.py grid file")
     _add_quick(p)
-    p.add_argument("--workers", type=int, default=None, help="parallel runs (default: one per core)")
+    p.add_argument("--workers", type=int, default=None, help="parallel runs (default: one per core; more than the cores is slower)")
     p.add_argument("--backend", type=_choice("backend", ("local", "ray")), default="local")
     p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
     p.add_argument("--no-progress", action="store_true")
