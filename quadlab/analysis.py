@@ -12,6 +12,7 @@ function                       what it gives
 :func:`final_values`           episode-level rows of each run's last ``window`` evaluations
 :func:`convergence`            per run: final value, steps to 90 % of it, and the AUC
 :func:`convergence_summary`    per condition: those three with 95 % bootstrap CIs over seeds
+:func:`late_change`            per run: how much the curve still changed over its last steps
 :func:`bootstrap_ci`           percentile bootstrap of one sample
 :func:`bootstrap_diff`         percentile bootstrap of a difference of two samples
 :func:`hierarchical_bootstrap` seeds, then episodes within seeds, resampled
@@ -203,6 +204,33 @@ def convergence_summary(history: pd.DataFrame, metric: str = "distance", fractio
         rows.append(row)
     names = [f"{n}{s}" for n in ("final", "steps_to_fraction", "auc") for s in ("", "_lo", "_hi")]
     return pd.DataFrame(rows, columns=["condition", "n_seeds", "n_reached", *names])
+
+
+def late_change(history: pd.DataFrame, metric: str = "distance", steps: int = 100_000,
+                window: int = 10) -> pd.DataFrame:
+    """Is a run still improving? Per run, ``earlier`` is the mean of its curve over the last
+    ``window`` evaluations at least ``steps`` before its final evaluation, ``final`` the mean of
+    its last ``window`` evaluations, and ``change`` the relative change ``final / earlier - 1``.
+
+    Columns ``run_id, condition, seed, earlier, final, change``. A run shorter than ``steps``
+    has NaN ``earlier`` and ``change``. A curve that has levelled off has a ``change`` near 0.
+    """
+    integer("steps", steps, minimum=1)
+    integer("window", window, minimum=1)
+    columns = [*_RUN_COLUMNS, "earlier", "final", "change"]
+    rows = []
+    for run_id, c in per_run_curves(history, metric).groupby("run_id", sort=True):
+        c = c.dropna(subset=["value"])
+        if c.empty:
+            continue
+        before = c[c["timesteps"] <= c["timesteps"].iloc[-1] - steps]
+        earlier = float(before["value"].iloc[-window:].mean()) if len(before) else math.nan
+        final = float(c["value"].iloc[-window:].mean())
+        change = final / earlier - 1 if earlier else math.nan
+        rows.append({"run_id": run_id, "condition": c["condition"].iloc[0],
+                     "seed": c["seed"].iloc[0], "earlier": earlier, "final": final,
+                     "change": change})
+    return pd.DataFrame(rows, columns=columns)
 
 
 # --------------------------------------------------------------------------- bootstrap

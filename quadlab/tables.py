@@ -3,7 +3,8 @@
 =================================  ==========================================================
 function                           what it gives
 =================================  ==========================================================
-:func:`per_run_final`              each run's final values (mean of its last evaluations)
+:func:`per_run_final`              each run's final values (mean, or median, min or max, of
+                                   the episodes of its last evaluations)
 :func:`final_table`                per condition: seeds, mean and standard deviation across
                                    seeds of the final values
 :func:`convergence_table`          steps to 90 %, AUC and final value per condition, with CIs
@@ -37,25 +38,35 @@ FINAL_WINDOW = 10
 #: Metrics of the final-values tables, in display order.
 FINAL_METRICS: tuple[str, ...] = ("distance", "mean_speed", "energy_index", "positive_work",
                                   "energy_per_metre", "cost_of_transport")
+#: How :func:`per_run_final` may summarise a run's final episodes.
+EPISODE_STATISTICS: tuple[str, ...] = ("mean", "median", "min", "max")
 
 
 # --------------------------------------------------------------------------- final values
 
 
 def per_run_final(history: pd.DataFrame, metrics: Sequence[str] = FINAL_METRICS,
-                  window: int = FINAL_WINDOW) -> pd.DataFrame:
-    """One row per run: ``run_id, condition, seed`` and each metric averaged over the
-    episodes of the run's last ``window`` evaluations (NaN episodes left out)."""
+                  window: int = FINAL_WINDOW, statistic: str = "mean") -> pd.DataFrame:
+    """One row per run: ``run_id, condition, seed`` and each metric summarised over the
+    episodes of the run's last ``window`` evaluations (NaN episodes left out).
+
+    ``statistic`` is how the episodes are summarised: ``"mean"`` (the final values of the
+    claims table), or ``"median"``, ``"min"`` or ``"max"`` to see whether one odd episode
+    (a fall, a stall) drives a run's mean.
+    """
     from quadlab.analysis import final_values
 
+    if statistic not in EPISODE_STATISTICS:
+        raise ValueError(f"statistic must be one of {list(EPISODE_STATISTICS)}, got {statistic!r}")
     columns = ["run_id", "condition", "seed", *metrics]
     if history.empty:
         return pd.DataFrame(columns=columns)
     out = None
     for metric in metrics:
         fv = final_values(history, metric, window)
-        means = fv.groupby(["run_id", "condition", "seed"], sort=True)["value"].mean().rename(metric)
-        out = means.to_frame() if out is None else out.join(means, how="outer")
+        grouped = fv.groupby(["run_id", "condition", "seed"], sort=True)["value"]
+        values = grouped.agg(statistic).rename(metric)
+        out = values.to_frame() if out is None else out.join(values, how="outer")
     return out.reset_index()[columns]
 
 

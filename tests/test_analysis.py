@@ -394,3 +394,27 @@ def test_bootstrap_coverage_is_too_low_with_three_values_and_near_nominal_with_m
     for bad in ({"n_values": 1}, {"n_values": 3, "groups": 3}, {"n_values": 3, "level": 1.0}):
         with pytest.raises(ValueError):
             A.bootstrap_coverage(**bad)
+
+
+# --------------------------------------------------------------------------- late change
+
+
+def test_late_change_compares_the_last_window_with_one_steps_earlier():
+    # a linear curve t / 1000: the last 3 evaluations (38k..40k) average 39, the 3 at or
+    # before 40k - 10k (28k..30k) average 29, so the change is 39 / 29 - 1
+    linear = {"gallop-v3-default": lambda t, s: t / 1000}
+    out = A.late_change(make_history(linear, seeds=(0,)), steps=10_000, window=3)
+    assert list(out.columns) == ["run_id", "condition", "seed", "earlier", "final", "change"]
+    row = out.iloc[0]
+    assert (row["earlier"], row["final"]) == pytest.approx((29.0, 39.0))
+    assert row["change"] == pytest.approx(39 / 29 - 1)
+    # a levelled-off curve changes by (almost) nothing
+    flat = A.late_change(make_history({"trot-v3-default": rising(100, 2000)}), steps=10_000)
+    assert len(flat) == 3 and (flat["change"].abs() < 1e-3).all()
+
+
+def test_late_change_of_a_run_shorter_than_the_steps_is_nan_and_bad_steps_are_refused():
+    short = A.late_change(make_history({"gallop-v3-default": constant(1.0)}, seeds=(0,)), steps=50_000)
+    assert math.isnan(short.iloc[0]["earlier"]) and math.isnan(short.iloc[0]["change"])
+    with pytest.raises(ValueError, match="steps must be a positive integer, got 0"):
+        A.late_change(make_history({"gallop-v3-default": constant(1.0)}), steps=0)

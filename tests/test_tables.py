@@ -72,6 +72,17 @@ def test_per_run_final_averages_the_last_evaluations_of_each_run():
     assert per_run.set_index("seed")["distance"].to_dict() == pytest.approx({0: 39.0, 1: 40.0})
 
 
+def test_per_run_final_can_summarise_episodes_by_median_min_or_max():
+    h = make_history({"gallop-v5-default": constant(200.0)}, seeds=(0,), episodes=3)
+    h.loc[h.index[-1], "distance"] = 4.0  # one failed episode in the very last evaluation
+    by = {stat: tables.per_run_final(h, metrics=("distance",), window=2, statistic=stat)["distance"].iloc[0]
+          for stat in tables.EPISODE_STATISTICS}
+    assert by["mean"] == pytest.approx((5 * 200 + 4) / 6)
+    assert by["median"] == 200.0 and by["min"] == 4.0 and by["max"] == 200.0
+    with pytest.raises(ValueError, match=r"statistic must be one of \['mean', 'median', 'min', 'max'\], got 'mode'"):
+        tables.per_run_final(h, statistic="mode")
+
+
 def test_final_table_gives_mean_and_sd_across_seeds_in_the_asked_order():
     h = make_history({"trot-v3-default": constant(10.0, seed_spread=2.0),
                       "gallop-v3-default": constant(5.0)})
