@@ -24,7 +24,7 @@ def bench_env(steps: int = 2000, rounds: int = 7, gait: str = "trot") -> dict[st
     import gymnasium as gym
     import mujoco
 
-    import quadlab  # noqa: F401  (registers the environment)
+    import quadlab.sim.env  # noqa: F401  (registers the environment)
 
     env = gym.make("quadlab/PlanarQuadruped-v0", gait=gait, episode_steps=10**9)
     env.reset(seed=0)
@@ -73,7 +73,8 @@ def _train_worker(args: tuple[int, int | None, int]) -> dict[str, float]:
 
     if threads is not None:
         torch.set_num_threads(threads)
-    from quadlab.training import RunConfig, make_sac
+    from quadlab.runs.config import RunConfig
+    from quadlab.runs.sac import make_sac
 
     cfg = RunConfig(gait="gallop", seed=seed, total_steps=steps, learning_starts=200)
     model = make_sac(cfg)
@@ -89,7 +90,7 @@ def bench_train(steps: int = 3000, workers: int | None = None) -> dict[str, floa
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    from quadlab.sweep import default_workers
+    from quadlab.runs.sweep import default_workers
 
     workers = workers or default_workers()
     ctx = mp.get_context("spawn")

@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from quadlab.gaits import GAITS
-from quadlab.model import SPRING_CONDITIONS
+from quadlab.sim.gaits import GAITS
+from quadlab.sim.model import SPRING_CONDITIONS
 
 
 def _add_results(p: argparse.ArgumentParser) -> None:
@@ -51,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run every missing run of an experiment (resumable)")
     p.add_argument("experiment", help="gait-spec, trot-gallop, springs, paper, or a .yaml/.py grid file")
     _add_quick(p)
-    p.add_argument("--workers", type=int, default=None, help="parallel runs (default: one per core; more than the cores is slower)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel runs (default: one per core; more than the cores is slower)")
     p.add_argument("--backend", type=_choice("backend", ("local", "ray")), default="local")
     p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
     p.add_argument("--no-progress", action="store_true")
@@ -83,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _configs(args):
-    from quadlab.experiments import experiment_configs
+    from quadlab.runs.experiments import experiment_configs
 
     return experiment_configs(args.experiment, quick=True if args.quick else None)
 
@@ -91,7 +92,7 @@ def _configs(args):
 def _status_summary(table, workers: int | None = None) -> str:
     """One paragraph under the status table: counts, the sweep's throughput so far, and the
     wall time left if ``workers`` runs (default: one per core) keep that per-run rate."""
-    from quadlab.sweep import default_workers
+    from quadlab.runs.sweep import default_workers
 
     counts = table["state"].value_counts()
     parts = [f"{int(counts.get(k, 0))} {k}" for k in ("done", "partial", "missing")]
@@ -125,14 +126,15 @@ def main(argv: list[str] | None = None) -> int:
 
 def _dispatch(args) -> int:
     if args.command == "train":
-        from quadlab.training import RunConfig, train_run
+        from quadlab.runs.config import RunConfig
+        from quadlab.runs.training import train_run
 
         overrides = {k: v for k, v in {"total_steps": args.steps, "eval_every": args.eval_every,
                                        "eval_episodes": args.eval_episodes}.items() if v is not None}
         cfg = RunConfig(gait=args.gait, target_speed=args.target_speed, springs=args.springs,
                         stiffness_scale=args.stiffness_scale, damping_scale=args.damping_scale,
                         gait_delay=args.gait_delay, seed=args.seed)
-        from quadlab.quick import is_quick
+        from quadlab.util.quick import is_quick
         if args.quick or is_quick():
             cfg = cfg.quick()
         if overrides:
@@ -141,8 +143,8 @@ def _dispatch(args) -> int:
         print(json.dumps({"run_id": manifest["run_id"], "final_evaluation": manifest["final_evaluation"]}, indent=2))
         return 0
     if args.command == "sweep":
-        from quadlab.sweep import sweep
-        from quadlab.training import timestamp
+        from quadlab.runs.provenance import timestamp
+        from quadlab.runs.sweep import sweep
 
         # Time-stamped lines, so the sweep's log also gives its wall time across restarts.
         configs = _configs(args)
@@ -157,7 +159,7 @@ def _dispatch(args) -> int:
     if args.command == "status":
         import pandas as pd
 
-        from quadlab.results import run_state
+        from quadlab.runs.results import run_state
 
         table = pd.DataFrame([run_state(c, args.results, args.cache) for c in _configs(args)])
         table["wall_min"] = (table.pop("wall_s").astype(float) / 60).round(1)
@@ -168,9 +170,9 @@ def _dispatch(args) -> int:
     if args.command == "evaluate":
         import pandas as pd
 
-        from quadlab.metrics import evaluate
-        from quadlab.results import load_policy, read_manifest
-        from quadlab.training import RunConfig, make_env
+        from quadlab.measure.metrics import evaluate
+        from quadlab.runs.config import RunConfig, make_env
+        from quadlab.runs.results import load_policy, read_manifest
 
         cfg = RunConfig.from_dict(read_manifest(args.run)["config"])
         frame = evaluate(load_policy(args.run), make_env(cfg), episodes=args.episodes, seed=args.seed)
@@ -178,9 +180,9 @@ def _dispatch(args) -> int:
             print(frame.to_string(index=False))
         return 0
     if args.command == "video":
-        from quadlab.render import render_episode, write_video
-        from quadlab.results import load_policy, read_manifest
-        from quadlab.training import RunConfig, make_env
+        from quadlab.measure.render import render_episode, write_video
+        from quadlab.runs.config import RunConfig, make_env
+        from quadlab.runs.results import load_policy, read_manifest
 
         cfg = RunConfig.from_dict(read_manifest(args.run)["config"])
         policy = load_policy(args.run)
@@ -191,7 +193,7 @@ def _dispatch(args) -> int:
         print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB, {len(frames)} frames)")
         return 0
     if args.command == "figures":
-        from quadlab.plots import experiment_figures
+        from quadlab.analysis.plots import experiment_figures
 
         paths = experiment_figures(args.experiment, args.results, args.output,
                                    quick=True if args.quick else None)

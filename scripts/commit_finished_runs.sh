@@ -13,7 +13,7 @@ while true; do
     name="$(basename "$dir")"
     [[ "$name" == .* || ! -f "$dir/manifest.json" ]] && continue
     git ls-files --error-unmatch "$dir/manifest.json" >/dev/null 2>&1 && continue
-    if .venv/bin/python -c "import sys; from quadlab.results import verify_run; verify_run(sys.argv[1])" "$dir"; then
+    if .venv/bin/python -c "import sys; from quadlab.runs.results import verify_run; verify_run(sys.argv[1])" "$dir"; then
       for try in 1 2 3 4 5; do
         git add "$dir" && git commit -q -m "Results: finished run $name" -- "$dir" && break
         sleep 5  # another git command held the index lock

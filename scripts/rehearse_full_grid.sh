@@ -15,13 +15,13 @@ export QUADLAB_QUICK=1 MUJOCO_GL="${MUJOCO_GL:-egl}"
 "$repo/.venv/bin/quadlab" sweep paper --quick --results "$scratch/results" \
   --cache "$scratch/cache" --no-progress
 
-# Chapters call quadlab.shipped.load_experiment(name); an IPython startup file in a private
+# Chapters call quadlab.analysis.shipped.load_experiment(name); an IPython startup file in a private
 # IPYTHONDIR makes every kernel of this build read the quick runs instead.
 startup="$scratch/ipython/profile_default/startup"
 mkdir -p "$startup"
 cat > "$startup/00-quick-results.py" <<'EOF'
 import functools
-import quadlab.shipped as _shipped
+import quadlab.analysis.shipped as _shipped
 _load = _shipped.load_experiment
 @functools.wraps(_load)
 def _load_quick(name, results_dir=None, quick=False):

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from quadlab import analysis as A
-from quadlab.rollout import Rollout
-from quadlab.training import RunConfig
+from quadlab.measure.rollout import Rollout
+from quadlab.runs.config import RunConfig
 
 STEPS = np.arange(1000, 40_001, 1000)
 METRICS = ("distance", "energy_index", "energy_per_metre", "cost_of_transport")

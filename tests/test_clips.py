@@ -1,10 +1,10 @@
-"""quadlab.clips: labelled videos of each gait."""
+"""quadlab.studies.clips: labelled videos of each gait."""
 
 from __future__ import annotations
 
 import pytest
 
-from quadlab import clips
+from quadlab.studies import clips
 
 
 def test_gait_clip_falls_back_to_a_labelled_open_loop_rhythm():

@@ -1,13 +1,13 @@
-"""Tests of quadlab.controllers: the open-loop sine rhythm."""
+"""Tests of quadlab.studies.controllers: the open-loop sine rhythm."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import quadlab  # noqa: F401  (registers the environment)
-from quadlab.controllers import RHYTHMS, sine_policy
-from quadlab.metrics import rollout_metrics
-from quadlab.rollout import run_episode
+from quadlab.measure.metrics import rollout_metrics
+from quadlab.measure.rollout import run_episode
+from quadlab.studies.controllers import RHYTHMS, sine_policy
 
 
 def make(gait, **kw):

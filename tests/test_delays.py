@@ -1,11 +1,11 @@
-"""quadlab.delays: the lag a delay gives and the hidden state it adds."""
+"""quadlab.studies.delays: the lag a delay gives and the hidden state it adds."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from quadlab import delays
+from quadlab.studies import delays
 
 
 def test_a_delay_line_is_hidden_state():

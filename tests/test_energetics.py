@@ -1,4 +1,4 @@
-"""quadlab.energetics: energy against distance, yardsticks and the hip height."""
+"""quadlab.studies.energetics: energy against distance, yardsticks and the hip height."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
-from quadlab import energetics
+from quadlab.studies import energetics
 
 
 def test_standing_hip_height_and_a_heavier_torso():

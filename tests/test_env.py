@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import quadlab
-from quadlab.env import OBSERVATION_LAYOUT, PlanarQuadrupedEnv
-from quadlab.gaits import GaitMap, make_gait
-from quadlab.metrics import distance, energy_index
-from quadlab.rollout import random_policy, run_episode
+from quadlab.measure.metrics import distance, energy_index
+from quadlab.measure.rollout import random_policy, run_episode
+from quadlab.sim.env import OBSERVATION_LAYOUT, PlanarQuadrupedEnv
+from quadlab.sim.gaits import GaitMap, make_gait
 
 
 def make(**kwargs):

@@ -1,4 +1,4 @@
-"""Tests for quadlab.gait_analysis on synthetic contact patterns with known answers."""
+"""Tests for quadlab.measure.gait_analysis on synthetic contact patterns with known answers."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ try:  # the repo may not be installed; fall back to its root so the tests run in
 except ImportError:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from quadlab.gait_analysis import (
+from quadlab.measure.gait_analysis import (
     GAIT_LABELS,
     GaitSummary,
     analyze_gait,
@@ -34,7 +34,7 @@ from quadlab.gait_analysis import (
     stance_intervals,
     touchdowns,
 )
-from quadlab.model import FEET
+from quadlab.sim.model import FEET
 
 DT = 0.05
 PERIOD = 20  # steps: 1.0 s at DT, i.e. 1 Hz

@@ -1,4 +1,4 @@
-"""quadlab.live_training: the classroom training run."""
+"""quadlab.studies.live_training: the classroom training run."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from quadlab import live_training
-from quadlab.training import RunConfig
+from quadlab.runs.config import RunConfig
+from quadlab.studies import live_training
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -6,8 +6,8 @@ import pandas as pd
 import pytest
 
 import quadlab
-from quadlab.metrics import METRICS, evaluate, rollout_metrics
-from quadlab.rollout import Rollout, load_rollouts, random_policy, run_episode, save_rollouts, zero_policy
+from quadlab.measure.metrics import METRICS, evaluate, rollout_metrics
+from quadlab.measure.rollout import Rollout, load_rollouts, random_policy, run_episode, save_rollouts, zero_policy
 
 
 def synthetic(T=100, v=2.0, u=0.5, power=10.0):

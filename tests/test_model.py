@@ -4,8 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from quadlab.model import (JOINT_KINDS, JOINT_NAMES, SPRING_CONDITIONS, build_model, joint_table,
-                           total_mass)
+from quadlab.sim.model import JOINT_KINDS, JOINT_NAMES, SPRING_CONDITIONS, build_model, joint_table, total_mass
 
 
 def test_total_mass_is_the_reference_52_04_kg():

@@ -1,13 +1,18 @@
-"""Tests of quadlab.passive: drop test, free vibration and its fit, static deflection."""
+"""Tests of quadlab.studies.passive: drop test, free vibration and its fit, static deflection."""
 
 import math
 
 import numpy as np
 import pytest
 
-from quadlab.model import build_model, joint_table
-from quadlab.passive import (
-    drop_test, fit_damped_oscillation, forced_amplitude, free_vibration, held_deflection, held_model,
+from quadlab.sim.model import build_model, joint_table
+from quadlab.studies.passive import (
+    drop_test,
+    fit_damped_oscillation,
+    forced_amplitude,
+    free_vibration,
+    held_deflection,
+    held_model,
 )
 
 

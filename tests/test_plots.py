@@ -1,4 +1,4 @@
-"""quadlab.plots: figures from synthetic data, and the figure files of a real quick sweep."""
+"""quadlab.analysis.plots: figures from synthetic data, and the figure files of a real quick sweep."""
 
 from __future__ import annotations
 
@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
-
-from quadlab import analysis, cli, plots
-from quadlab.experiments import experiment_configs
 from test_analysis import BOUND, ROTARY, STEPS, TROT, fake_rollout, make_history, paper_history, rising
+
+from quadlab import analysis, cli
+from quadlab.analysis import plots
+from quadlab.runs.experiments import experiment_configs
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -124,7 +125,7 @@ def test_save_figure_is_atomic_and_writes_png(tmp_path):
 @pytest.fixture(scope="session")
 def quick_results(tmp_path_factory) -> Path:
     """Seed 0 of none, gallop and trot at speed 3, trained in quick mode (a few seconds each)."""
-    from quadlab.sweep import sweep
+    from quadlab.runs.sweep import sweep
 
     root = tmp_path_factory.mktemp("quick-sweep")
     configs = experiment_configs("gait-spec", quick=True, seeds=[0])
@@ -178,7 +179,7 @@ def test_cli_figures_entry_point(quick_results, tmp_path):
 
 @pytest.mark.slow
 def test_analysis_on_real_quick_results(quick_results):
-    from quadlab.results import load_history
+    from quadlab.runs.results import load_history
 
     configs = experiment_configs("gait-spec", quick=True, seeds=[0])
     h = load_history(configs, quick_results)

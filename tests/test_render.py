@@ -1,8 +1,8 @@
 import gymnasium as gym
 
 import quadlab
-from quadlab.render import render_episode, write_video
-from quadlab.rollout import random_policy
+from quadlab.measure.render import render_episode, write_video
+from quadlab.measure.rollout import random_policy
 
 
 def test_render_frames_and_a_small_video(tmp_path):

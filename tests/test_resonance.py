@@ -1,4 +1,4 @@
-"""quadlab.resonance: energy return and driven swings."""
+"""quadlab.studies.resonance: energy return and driven swings."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from quadlab import resonance
-from quadlab.model import build_model, joint_table
+from quadlab.sim.model import build_model, joint_table
+from quadlab.studies import resonance
 
 
 def test_energy_return():

@@ -1,4 +1,4 @@
-"""quadlab.shipped: finding and loading the shipped full-length results."""
+"""quadlab.analysis.shipped: finding and loading the shipped full-length results."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from quadlab import clips, shipped, tables
-from quadlab.experiments import experiment_configs
-from quadlab.training import train_run
+from quadlab.analysis import shipped, tables
+from quadlab.runs.experiments import experiment_configs
+from quadlab.runs.training import train_run
+from quadlab.studies import clips
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -1,4 +1,4 @@
-"""quadlab.symmetry: left-right records and the hind-swapped twin."""
+"""quadlab.studies.symmetry: left-right records and the hind-swapped twin."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import quadlab
-from quadlab import GaitMap, make_gait, symmetry
-from quadlab.controllers import RHYTHMS, sine_policy
-from quadlab.model import JOINT_NAMES
-from quadlab.rollout import random_policy
+from quadlab import GaitMap, make_gait
+from quadlab.measure.rollout import random_policy
+from quadlab.sim.model import JOINT_NAMES
+from quadlab.studies import symmetry
+from quadlab.studies.controllers import RHYTHMS, sine_policy
 
 
 def test_a_copy_makes_the_right_legs_replicate_the_left_ones():

@@ -1,4 +1,4 @@
-"""quadlab.tables: the tables the chapters show."""
+"""quadlab.analysis.tables: the tables the chapters show."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 from test_analysis import constant, make_history, rising
 
-from quadlab import GaitMap, analysis, tables
-from quadlab.training import RunConfig
+from quadlab import GaitMap, analysis
+from quadlab.analysis import tables
+from quadlab.runs.config import RunConfig
 
 
 def test_convergence_table_formats_estimates_with_intervals():
@@ -136,7 +137,8 @@ def test_describe_gait_labels_counts_final_episodes_per_condition():
     gaits = pd.DataFrame({
         "run_id": ["trot-a", "trot-b", "none-a"],
         "condition": ["trot-v3-default", "trot-v3-default", "none-v3-default"],
-        "labels": ["unclassified, unclassified, trot-like", "unclassified, half-bound, half-bound", "gallop, gallop, gallop"],
+        "labels": ["unclassified, unclassified, trot-like", "unclassified, half-bound, half-bound",
+                   "gallop, gallop, gallop"],
     })
     assert tables.describe_gait_labels(gaits) == [
         "trot-v3-default: 3 unclassified, 2 half-bound, 1 trot-like (6 final episodes of 2 runs).",

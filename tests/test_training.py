@@ -11,9 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from quadlab.experiments import experiment_configs
-from quadlab.results import RUN_FILES, ResultMismatch, load_history, load_policy, verify_run
-from quadlab.training import HISTORY_COLUMNS, RunConfig, train_run
+from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
+from quadlab.runs.experiments import experiment_configs
+from quadlab.runs.results import RUN_FILES, ResultMismatch, load_history, load_policy, verify_run
+from quadlab.runs.training import train_run
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -59,7 +60,7 @@ def test_a_finished_run_is_not_trained_again(one_run):
 
 
 def test_pending_runs_skips_finished_runs_given_a_str_or_a_path(one_run):
-    from quadlab.sweep import pending_runs
+    from quadlab.runs.sweep import pending_runs
 
     cfg, _, _, base = one_run
     other = quick(gait="gallop", seed=3)
@@ -90,7 +91,7 @@ class _Killed(Exception):
 def _die_after_each_checkpoint(monkeypatch):
     """Make every checkpoint the last act of its process (raises _Killed with the folder);
     returns the real ``Checkpoints.save`` to put back."""
-    from quadlab import training
+    from quadlab.runs import training
 
     original = training.Checkpoints.save
 
@@ -110,7 +111,7 @@ def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch
 
     import torch
 
-    from quadlab import training
+    from quadlab.runs import training
 
     torch.set_num_threads(1)
     cfg = dataclasses.replace(quick(gait=gait, seed=2), checkpoint_every=250)
@@ -146,7 +147,7 @@ def test_a_checkpoint_from_before_segments_and_exact_resume_still_resumes(tmp_pa
     start and code are unknown instead of inventing them."""
     import dataclasses
 
-    from quadlab import training
+    from quadlab.runs import training
 
     cfg = dataclasses.replace(quick(seed=4), checkpoint_every=250)
     original = _die_after_each_checkpoint(monkeypatch)
@@ -225,7 +226,7 @@ def test_named_experiments_and_user_grids(tmp_path):
     configs = experiment_configs(str(grid), quick=False)
     assert len(configs) == 6 and all(c.energy_weight == 0.05 for c in configs)
     pyfile = tmp_path / "grid.py"
-    pyfile.write_text("from quadlab.training import RunConfig\nCONFIGS = [RunConfig(gait='trot', seed=s) for s in (0, 1)]\n")
+    pyfile.write_text("from quadlab import RunConfig\nCONFIGS = [RunConfig(gait='trot', seed=s) for s in (0, 1)]\n")
     assert [c.seed for c in experiment_configs(str(pyfile), quick=False)] == [0, 1]
     with pytest.raises(ValueError, match="nonsense"):
         experiment_configs("nonsense")
@@ -300,7 +301,7 @@ def test_status_summary_counts_runs_and_reports_throughput():
 def _grid_file(tmp_path, n=4, steps=1200):
     path = tmp_path / "grid.py"
     path.write_text(
-        "import dataclasses\nfrom quadlab.training import RunConfig\n"
+        "import dataclasses\nfrom quadlab import RunConfig\n"
         f"CONFIGS = [dataclasses.replace(RunConfig(gait=g, seed=s).quick(), total_steps={steps})"
         f" for s in range({n // 2}) for g in ('gallop', 'trot')]\n")
     return path
@@ -331,7 +332,7 @@ def test_sweep_survives_sigkill_and_resumes(tmp_path):
     finished_before = {p.name: (p / "manifest.json").read_text() for p in done}
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr
-    from quadlab.experiments import experiment_configs as grid_configs
+    from quadlab.runs.experiments import experiment_configs as grid_configs
 
     configs = grid_configs(str(grid), quick=False)
     for cfg in configs:
@@ -378,7 +379,7 @@ def test_ray_backend_on_a_local_cluster(tmp_path):
                             "--cache", str(tmp_path / "cache")], capture_output=True, text=True,
                            env=env, cwd=ROOT, timeout=300)
         assert r.returncode == 0, r.stderr[-3000:]
-        from quadlab.experiments import experiment_configs as grid_configs
+        from quadlab.runs.experiments import experiment_configs as grid_configs
 
         for cfg in grid_configs(str(grid), quick=False):
             verify_run(tmp_path / "results" / cfg.run_id)
@@ -388,14 +389,14 @@ def test_ray_backend_on_a_local_cluster(tmp_path):
 
 
 def test_git_commit_is_the_code_imported_not_a_later_checkout(monkeypatch):
-    from quadlab import results
+    from quadlab.runs import provenance
 
-    at_import = results.git_commit()
+    at_import = provenance.git_commit()
     assert at_import == "unknown" or re.fullmatch(r"[0-9a-f]{40}(-dirty)?", at_import)
 
     def no_git(*args, **kwargs):  # a later checkout must not be asked
         raise AssertionError("git_commit ran git again")
 
-    monkeypatch.setattr(results.subprocess, "run", no_git)
-    assert results.git_commit() == at_import
+    monkeypatch.setattr(provenance.subprocess, "run", no_git)
+    assert provenance.git_commit() == at_import
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from quadlab.validate import finite_number, integer
+from quadlab.util.validate import finite_number, integer
 
 
 @pytest.mark.parametrize("value", [0, 2, 2.5, np.float32(1.5), np.int64(3), "4.0"])
@@ -49,9 +49,9 @@ def test_integer_with_another_minimum():
 
 
 def test_library_entry_points_use_the_shared_wording():
-    from quadlab.env import PlanarQuadrupedEnv
-    from quadlab.model import build_model
-    from quadlab.training import RunConfig
+    from quadlab.runs.config import RunConfig
+    from quadlab.sim.env import PlanarQuadrupedEnv
+    from quadlab.sim.model import build_model
 
     with pytest.raises(ValueError, match=r"^target_speed must be a finite number >= 0, got -2$"):
         PlanarQuadrupedEnv(target_speed=-2)

@@ -1,0 +1,196 @@
+"""Learning curves of a set of runs: per-run curves, bands across seeds, final values,
+convergence (steps to a fraction of the final value, area under the curve) and late change.
+
+Every function takes the tidy history of :func:`quadlab.runs.results.load_history` (one row
+per evaluation episode: ``run_id``, ``condition``, ``seed``, ``timesteps``, ``episode`` and one
+column per metric) and returns a pandas DataFrame or a number.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from quadlab.analysis.statistics import bootstrap_ci
+from quadlab.util.validate import integer
+
+#: Centred rolling window (in evaluations) that smooths a curve before steps-to-fraction.
+SMOOTH_EVALUATIONS = 5
+#: Columns that name a run in every table.
+RUN_COLUMNS = ("run_id", "condition", "seed")
+_RUN_COLUMNS = RUN_COLUMNS
+
+# --------------------------------------------------------------------------- curves
+
+
+def _check_metric(history: pd.DataFrame, metric: str) -> None:
+    if metric not in history.columns:
+        numeric = [c for c in history.columns if c not in {"run_id", "condition", "gait", "springs"}]
+        raise ValueError(f"history has no column {metric!r}; metrics: {numeric}")
+
+
+def per_run_curves(history: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """Each run's learning curve: ``metric`` averaged over the evaluation episodes of every
+    evaluation. Columns ``run_id, condition, seed, timesteps, value``, sorted by run and step.
+    NaN episodes (e.g. a cost of transport of a run that did not move) are left out of the mean.
+    """
+    _check_metric(history, metric)
+    cols = [c for c in _RUN_COLUMNS if c in history.columns]
+    if history.empty:
+        return pd.DataFrame(columns=[*cols, "timesteps", "value"])
+    curves = (history.groupby([*cols, "timesteps"], sort=True, dropna=False)[metric]
+              .mean().rename("value").reset_index())
+    return curves.sort_values(["run_id", "timesteps"], ignore_index=True)
+
+
+def learning_curves(history: pd.DataFrame, metric: str, by: str = "condition") -> pd.DataFrame:
+    """Mean and spread across seeds of the per-run curves.
+
+    Returns columns ``[by, timesteps, mean, std, lo, hi, n_seeds]``: ``std`` is the sample
+    standard deviation across runs (0 when only one run has that evaluation), ``lo``/``hi``
+    are ``mean -+ std`` and ``n_seeds`` the number of runs averaged at that step.
+    """
+    columns = [by, "timesteps", "mean", "std", "lo", "hi", "n_seeds"]
+    curves = per_run_curves(history, metric)
+    if by not in curves.columns and by in history.columns:
+        curves = curves.merge(history[["run_id", by]].drop_duplicates(), on="run_id")
+    if curves.empty:
+        return pd.DataFrame(columns=columns)
+    grouped = curves.dropna(subset=["value"]).groupby([by, "timesteps"])["value"]
+    out = grouped.agg(mean="mean", std="std", n_seeds="count").reset_index()
+    out["std"] = out["std"].fillna(0.0)
+    out["lo"] = out["mean"] - out["std"]
+    out["hi"] = out["mean"] + out["std"]
+    out["n_seeds"] = out["n_seeds"].astype(int)
+    return out[columns]
+
+
+def _last_steps(history: pd.DataFrame, window: int) -> pd.DataFrame:
+    """The rows of each run's last ``window`` evaluations (all of them if it has fewer)."""
+    integer("window", window)
+    rank = history.groupby("run_id")["timesteps"].rank(method="dense", ascending=False)
+    return history[rank <= window]
+
+
+def final_values(history: pd.DataFrame, metric: str, window: int = 10) -> pd.DataFrame:
+    """``metric`` of every evaluation episode in each run's last ``window`` evaluations.
+
+    Episode-level rows (columns ``run_id, condition, seed, timesteps, episode, value``) so that
+    :func:`hierarchical_bootstrap_diff` can resample seeds and then episodes within seeds.
+    NaN values are dropped.
+    """
+    _check_metric(history, metric)
+    cols = [c for c in (*_RUN_COLUMNS, "timesteps", "episode") if c in history.columns]
+    if history.empty:
+        return pd.DataFrame(columns=[*cols, "value"])
+    last = _last_steps(history, window)
+    out = last[cols].copy()
+    out["value"] = last[metric].to_numpy(dtype=float)
+    return out.dropna(subset=["value"]).sort_values(["run_id", "timesteps", "episode"], ignore_index=True)
+
+
+# --------------------------------------------------------------------------- convergence
+
+
+def steps_to_fraction(timesteps: Sequence[float], values: Sequence[float], final: float,
+                      fraction: float = 0.9, smooth: int = SMOOTH_EVALUATIONS) -> float:
+    """First timestep at which the curve, smoothed by a centred rolling mean of ``smooth``
+    evaluations, has covered ``fraction`` of the way to ``final``.
+
+    For a rising curve with ``final > 0`` the target is ``fraction * final`` (the way from 0).
+    Otherwise (``final <= 0``, or a falling curve such as an energy) the way is measured from
+    the first evaluation ``start``: the target is ``start + fraction * (final - start)``,
+    approached from the side the curve comes from. NaN if the smoothed curve never gets there
+    or the curve is empty; the first timestep if it starts there.
+    """
+    t = np.asarray(timesteps, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.size == 0 or not math.isfinite(final):
+        return math.nan
+    smoothed = pd.Series(v).rolling(smooth, center=True, min_periods=1).mean().to_numpy()
+    start = float(v[0])
+    rising = final >= start
+    threshold = fraction * final if (final > 0 and rising) else start + fraction * (final - start)
+    reached = smoothed >= threshold if rising else smoothed <= threshold
+    hits = np.flatnonzero(reached)
+    return float(t[hits[0]]) if hits.size else math.nan
+
+
+def convergence(history: pd.DataFrame, metric: str = "distance", fraction: float = 0.9,
+                window: int = 10) -> pd.DataFrame:
+    """Per run: ``final`` (mean of the curve's last ``window`` evaluations),
+    ``steps_to_fraction`` (see :func:`steps_to_fraction`; smaller is faster) and ``auc`` (the
+    mean of the per-run curve over all its evaluations: the area under the learning curve
+    divided by the training length, for evenly spaced evaluations; larger is faster for a
+    rising metric). Also ``start`` (first evaluation) and ``n_evaluations``.
+    """
+    if not 0 < fraction <= 1:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
+    columns = [*_RUN_COLUMNS, "n_evaluations", "start", "final", "steps_to_fraction", "auc"]
+    curves = per_run_curves(history, metric)
+    rows = []
+    for run_id, c in curves.groupby("run_id", sort=True):
+        c = c.dropna(subset=["value"])
+        if c.empty:
+            continue
+        final = float(c["value"].iloc[-window:].mean())
+        rows.append({
+            "run_id": run_id, "condition": c["condition"].iloc[0], "seed": c["seed"].iloc[0],
+            "n_evaluations": len(c), "start": float(c["value"].iloc[0]), "final": final,
+            "steps_to_fraction": steps_to_fraction(c["timesteps"], c["value"], final, fraction),
+            "auc": float(c["value"].mean()),
+        })
+    return pd.DataFrame(rows, columns=columns)
+
+
+def convergence_summary(history: pd.DataFrame, metric: str = "distance", fraction: float = 0.9,
+                        window: int = 10, n_boot: int = 10_000, level: float = 0.95,
+                        seed: int = 0) -> pd.DataFrame:
+    """Per condition: the mean across seeds of ``final``, ``steps_to_fraction`` and ``auc``
+    with a percentile-bootstrap CI over seeds (columns ``<name>``, ``<name>_lo``,
+    ``<name>_hi``), and ``n_seeds``. Runs that never reached the fraction are left out of
+    its mean (``n_reached`` counts those that did)."""
+    per_run = convergence(history, metric, fraction, window)
+    rows = []
+    for condition, g in per_run.groupby("condition", sort=True):
+        row: dict[str, Any] = {"condition": condition, "n_seeds": len(g),
+                               "n_reached": int(g["steps_to_fraction"].notna().sum())}
+        for name in ("final", "steps_to_fraction", "auc"):
+            est, lo, hi = bootstrap_ci(g[name].to_numpy(), n_boot=n_boot, level=level, seed=seed)
+            row.update({name: est, f"{name}_lo": lo, f"{name}_hi": hi})
+        rows.append(row)
+    names = [f"{n}{s}" for n in ("final", "steps_to_fraction", "auc") for s in ("", "_lo", "_hi")]
+    return pd.DataFrame(rows, columns=["condition", "n_seeds", "n_reached", *names])
+
+
+def late_change(history: pd.DataFrame, metric: str = "distance", steps: int = 100_000,
+                window: int = 10) -> pd.DataFrame:
+    """Is a run still improving? Per run, ``earlier`` is the mean of its curve over the last
+    ``window`` evaluations at least ``steps`` before its final evaluation, ``final`` the mean of
+    its last ``window`` evaluations, and ``change`` the relative change ``final / earlier - 1``.
+
+    Columns ``run_id, condition, seed, earlier, final, change``. A run shorter than ``steps``
+    has NaN ``earlier`` and ``change``. A curve that has levelled off has a ``change`` near 0.
+    """
+    integer("steps", steps, minimum=1)
+    integer("window", window, minimum=1)
+    columns = [*_RUN_COLUMNS, "earlier", "final", "change"]
+    rows = []
+    for run_id, c in per_run_curves(history, metric).groupby("run_id", sort=True):
+        c = c.dropna(subset=["value"])
+        if c.empty:
+            continue
+        before = c[c["timesteps"] <= c["timesteps"].iloc[-1] - steps]
+        earlier = float(before["value"].iloc[-window:].mean()) if len(before) else math.nan
+        final = float(c["value"].iloc[-window:].mean())
+        change = final / earlier - 1 if earlier else math.nan
+        rows.append({"run_id": run_id, "condition": c["condition"].iloc[0],
+                     "seed": c["seed"].iloc[0], "earlier": earlier, "final": final,
+                     "change": change})
+    return pd.DataFrame(rows, columns=columns)
+
+

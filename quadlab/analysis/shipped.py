@@ -1,0 +1,176 @@
+"""The shipped full-length results, as the chapters read them.
+
+:func:`results_root` finds the repository's ``results/`` folder from any working folder (a
+chapter runs in ``book/``); :func:`load_experiment` loads whatever is finished of one
+experiment into an :class:`ExperimentResults`: histories, final rollouts, timings and the
+state of every run. Any number of finished runs, zero included, is fine, so a chapter can
+say how many of its runs exist while the sweep is still computing.
+
+Results are always the full-length runs (``quick=False``) unless a caller asks for the
+quick-mode ones explicitly; quick-mode runs have other ids and only demonstrate the machinery.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import pandas as pd
+
+from quadlab.runs.config import RunConfig
+
+if TYPE_CHECKING:
+    from quadlab.measure.rollout import Rollout
+
+
+#: Environment variable that overrides where :func:`results_root` looks.
+RESULTS_ENV = "QUADLAB_RESULTS"
+
+
+def results_root(start: str | Path | None = None) -> Path:
+    """The folder that holds the shipped run results (``<repository>/results``).
+
+    ``$QUADLAB_RESULTS`` wins when it is set. Otherwise the repository is found by walking
+    up from ``start`` (default: the working folder, ``book/`` when a chapter runs) to the
+    first folder with a ``pyproject.toml`` and a ``quadlab`` package folder; failing that,
+    the repository that holds this installed package (an editable install); failing that,
+    ``<start>/results``. The folder need not exist (then no run is finished).
+    """
+    override = os.environ.get(RESULTS_ENV, "").strip()
+    if override:
+        return Path(override).expanduser().resolve()
+    here = Path(start if start is not None else Path.cwd()).resolve()
+    for folder in (here, *here.parents):
+        if (folder / "pyproject.toml").is_file() and (folder / "quadlab").is_dir():
+            return folder / "results"
+    repo = Path(__file__).resolve().parent.parent
+    if (repo / "pyproject.toml").is_file():
+        return repo / "results"
+    return here / "results"
+
+
+@dataclass
+class ExperimentResults:
+    """The finished runs of one experiment, as :func:`load_experiment` found them.
+
+    Attributes: ``name``, ``configs`` (every run of the experiment, finished or not),
+    ``history`` (tidy evaluation history of the finished runs,
+    :func:`quadlab.runs.results.load_history`), ``rollouts`` (run id -> final evaluation
+    rollouts of the finished runs) and ``results_dir``.
+    """
+
+    name: str
+    configs: list[RunConfig]
+    history: pd.DataFrame
+    rollouts: dict[str, list[Rollout]]
+    results_dir: Path
+    quick: bool = False
+
+    @property
+    def n_total(self) -> int:
+        """Number of runs in the experiment."""
+        return len(self.configs)
+
+    @property
+    def finished(self) -> list[RunConfig]:
+        """The configurations of the finished runs, in the experiment's order."""
+        return [c for c in self.configs if c.run_id in self.rollouts]
+
+    @property
+    def n_finished(self) -> int:
+        return len(self.finished)
+
+    def seeds_by_condition(self) -> pd.DataFrame:
+        """One row per condition: ``condition``, ``finished`` and ``total`` runs (seeds)."""
+        rows: dict[str, dict[str, Any]] = {}
+        done = set(self.rollouts)
+        for c in self.configs:
+            row = rows.setdefault(c.condition, {"condition": c.condition, "finished": 0, "total": 0})
+            row["total"] += 1
+            row["finished"] += int(c.run_id in done)
+        return pd.DataFrame(list(rows.values()), columns=["condition", "finished", "total"])
+
+    def first_run(self, condition: str) -> RunConfig | None:
+        """The finished run of ``condition`` with the lowest seed, or ``None``."""
+        runs = sorted((c for c in self.finished if c.condition == condition), key=lambda c: c.seed)
+        return runs[0] if runs else None
+
+    def first_rollouts(self, labels: Mapping[str, str]) -> dict[str, Rollout]:
+        """For each condition in ``labels`` (condition -> label) with a finished run: the first
+        final evaluation episode of its lowest-seed run, keyed ``"<label> (seed <s>)"``, in the
+        order of ``labels`` (the input :func:`quadlab.analysis.plots.figure_3` takes)."""
+        out: dict[str, Rollout] = {}
+        for condition, label in labels.items():
+            cfg = self.first_run(condition)
+            if cfg is not None and self.rollouts[cfg.run_id]:
+                out[f"{label} (seed {cfg.seed})"] = self.rollouts[cfg.run_id][0]
+        return out
+
+    def timings(self) -> pd.DataFrame:
+        """Per finished run: ``condition, seed, train_minutes, steps_per_s, torch_threads``."""
+        from quadlab.runs.results import read_manifest
+
+        rows = []
+        for c in self.finished:
+            t = read_manifest(self.results_dir / c.run_id).get("timings", {})
+            wall = t.get("train_wall_s")
+            rows.append({"condition": c.condition, "seed": c.seed,
+                         "train_minutes": wall / 60 if wall else math.nan,
+                         "steps_per_s": t.get("steps_per_s") or math.nan,
+                         "torch_threads": t.get("torch_threads")})
+        return pd.DataFrame(rows, columns=["condition", "seed", "train_minutes", "steps_per_s", "torch_threads"])
+
+    def status(self, cache_dir: str | Path | None = None) -> pd.DataFrame:
+        """The state of every run (``done``, ``partial`` or ``missing``), as
+        ``quadlab status`` prints it (:func:`quadlab.runs.results.run_state`)."""
+        from quadlab.runs.results import run_state
+
+        rows = [run_state(c, self.results_dir, Path(cache_dir) if cache_dir else None) for c in self.configs]
+        return pd.DataFrame(rows).drop(columns=["run_id"])
+
+    def status_grid(self, cache_dir: str | Path | None = None) -> pd.DataFrame:
+        """:meth:`status` as one row per condition and one column per seed: "done",
+        "partial (N steps)" or "missing"."""
+        status = self.status(cache_dir)
+        if status.empty:
+            return pd.DataFrame()
+
+        def cell(row) -> str:
+            return f"partial ({int(row['steps']):,} steps)" if row["state"] == "partial" else str(row["state"])
+
+        status["cell"] = [cell(r) for _, r in status.iterrows()]
+        grid = status.pivot(index="condition", columns="seed", values="cell")
+        grid = grid.loc[list(dict.fromkeys(status["condition"]))]
+        grid.columns = [f"seed {s}" for s in grid.columns]
+        return grid
+
+
+def load_experiment(name: str, results_dir: str | Path | None = None, quick: bool = False) -> ExperimentResults:
+    """Load whatever is finished of experiment ``name`` (see :mod:`quadlab.runs.experiments`).
+
+    ``results_dir`` defaults to :func:`results_root`. ``quick=False`` (the default) reads the
+    full-length runs whatever the quick-mode switch says: quick-mode runs have other ids and
+    are never mistaken for them. Any number of finished runs, zero included, is fine;
+    a run folder that does not verify raises :class:`quadlab.runs.results.ResultMismatch`.
+    """
+    from quadlab.analysis import load_rollouts_by_run
+    from quadlab.runs.experiments import experiment_configs
+    from quadlab.runs.results import load_history
+
+    root = Path(results_dir) if results_dir is not None else results_root()
+    configs = experiment_configs(name, quick=quick)
+    history = load_history(configs, root)
+    rollouts = load_rollouts_by_run(configs, root)
+    return ExperimentResults(name, configs, history, rollouts, root, quick)
+
+
+__all__ = [
+    "RESULTS_ENV",
+    "results_root",
+    "ExperimentResults",
+    "load_experiment",
+]

@@ -1,0 +1,308 @@
+"""Tables for a book page: results, claims, settings and gait maps as compact text.
+
+=================================  ==========================================================
+function                           what it gives
+=================================  ==========================================================
+:func:`per_run_final`              each run's final values (mean, or median, min or max, of
+                                   the episodes of its last evaluations)
+:func:`final_table`                per condition: seeds, mean and standard deviation across
+                                   seeds of the final values
+:func:`convergence_table`          steps to 90 %, AUC and final value per condition, with CIs
+:func:`claims_view`                rows of the claims table, compact enough for a page
+:func:`describe_claims`            one plain sentence per row of a claims table
+:func:`verdict_counts`             how many claims rows have each verdict
+:func:`sac_settings_table`         the reference SAC settings, read from :class:`RunConfig`
+:func:`left_joint_table`           the joint table of the six left joints
+:func:`map_text`                   gait maps as aligned text matrices, side by side
+=================================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from quadlab.runs.config import RunConfig
+from quadlab.sim.gaits import GaitMap, resolve_gait
+from quadlab.sim.model import JOINT_NAMES, build_model
+
+#: Final values are the mean of each run's last ``FINAL_WINDOW`` evaluations, as in
+#: :func:`quadlab.analysis.claims_table`.
+FINAL_WINDOW = 10
+
+
+#: Metrics of the final-values tables, in display order.
+FINAL_METRICS: tuple[str, ...] = ("distance", "mean_speed", "energy_index", "positive_work",
+                                  "energy_per_metre", "cost_of_transport")
+#: How :func:`per_run_final` may summarise a run's final episodes.
+EPISODE_STATISTICS: tuple[str, ...] = ("mean", "median", "min", "max")
+
+
+# --------------------------------------------------------------------------- final values
+
+
+def per_run_final(history: pd.DataFrame, metrics: Sequence[str] = FINAL_METRICS,
+                  window: int = FINAL_WINDOW, statistic: str = "mean") -> pd.DataFrame:
+    """One row per run: ``run_id, condition, seed`` and each metric summarised over the
+    episodes of the run's last ``window`` evaluations (NaN episodes left out).
+
+    ``statistic`` is how the episodes are summarised: ``"mean"`` (the final values of the
+    claims table), or ``"median"``, ``"min"`` or ``"max"`` to see whether one odd episode
+    (a fall, a stall) drives a run's mean.
+    """
+    from quadlab.analysis import final_values
+
+    if statistic not in EPISODE_STATISTICS:
+        raise ValueError(f"statistic must be one of {list(EPISODE_STATISTICS)}, got {statistic!r}")
+    columns = ["run_id", "condition", "seed", *metrics]
+    if history.empty:
+        return pd.DataFrame(columns=columns)
+    out = None
+    for metric in metrics:
+        fv = final_values(history, metric, window)
+        grouped = fv.groupby(["run_id", "condition", "seed"], sort=True)["value"]
+        values = grouped.agg(statistic).rename(metric)
+        out = values.to_frame() if out is None else out.join(values, how="outer")
+    return out.reset_index()[columns]
+
+
+def final_table(history: pd.DataFrame, conditions: Sequence[str] | None = None,
+                metrics: Sequence[str] = FINAL_METRICS, window: int = FINAL_WINDOW) -> pd.DataFrame:
+    """Per condition (rows in the order of ``conditions``; those without finished runs are
+    left out): ``seeds`` and, for each metric, the mean across seeds of the per-run final
+    values (:func:`per_run_final`) and their sample standard deviation (``<metric> sd``;
+    NaN with one seed)."""
+    per_run = per_run_final(history, metrics, window)
+    order = list(conditions) if conditions is not None else list(dict.fromkeys(per_run["condition"]))
+    rows = []
+    for cond in order:
+        g = per_run[per_run["condition"] == cond]
+        if g.empty:
+            continue
+        row: dict[str, Any] = {"condition": cond, "seeds": len(g)}
+        for metric in metrics:
+            values = g[metric].dropna()
+            row[metric] = float(values.mean()) if len(values) else math.nan
+            row[f"{metric} sd"] = float(values.std(ddof=1)) if len(values) > 1 else math.nan
+        rows.append(row)
+    columns = ["condition", "seeds", *[c for m in metrics for c in (m, f"{m} sd")]]
+    return pd.DataFrame(rows, columns=columns).set_index("condition")
+
+
+# --------------------------------------------------------------------------- convergence and claims
+
+
+def _with_ci(est: float, lo: float, hi: float, digits: int) -> str:
+    if not math.isfinite(est):
+        return "–"
+    return f"{est:,.{digits}f} [{lo:,.{digits}f}, {hi:,.{digits}f}]"
+
+
+def convergence_table(history: pd.DataFrame, metric: str = "distance", labels: Mapping[str, str] | None = None,
+                      **kwargs: Any) -> pd.DataFrame:
+    """:func:`quadlab.analysis.convergence_summary` as a table to read: one row per condition
+    (named by ``labels`` when given), each estimate written "mean [95 % CI]".
+
+    Columns: ``seeds``, ``reached 90 %`` (seeds whose smoothed curve got there),
+    ``steps to 90 %``, ``AUC`` (mean of the curve over training) and ``final`` (mean of the
+    last evaluations). ``kwargs`` go to ``convergence_summary``. Empty without runs.
+    """
+    from quadlab.analysis import convergence_summary
+
+    summary = convergence_summary(history, metric, **kwargs)
+    columns = ["seeds", "reached 90 %", "steps to 90 %", f"AUC ({metric})", f"final ({metric})"]
+    rows = {}
+    for _, r in summary.iterrows():
+        name = (labels or {}).get(r["condition"], r["condition"])
+        rows[name] = [int(r["n_seeds"]), int(r["n_reached"]),
+                      _with_ci(r["steps_to_fraction"], r["steps_to_fraction_lo"], r["steps_to_fraction_hi"], 0),
+                      _with_ci(r["auc"], r["auc_lo"], r["auc_hi"], 1),
+                      _with_ci(r["final"], r["final_lo"], r["final_hi"], 1)]
+    table = pd.DataFrame.from_dict(rows, orient="index", columns=columns)
+    table.index.name = "condition"
+    if labels:
+        order = [labels[c] for c in labels if labels[c] in table.index]
+        table = table.loc[order + [i for i in table.index if i not in order]]
+    return table
+
+
+def claims_view(claims: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
+    """Rows of :func:`quadlab.analysis.claims_table` made compact enough for a page: the
+    claim as the index, then ``comparison``, ``effect [95 % CI]`` (a dash without data),
+    ``runs`` ("a vs b", finished runs on each side) and ``verdict``."""
+    rows = []
+    for _, r in claims.iterrows():
+        rows.append({"claim": r["claim"], "comparison": r["comparison"],
+                     "effect [95 % CI]": _with_ci(r["effect"], r["ci_lo"], r["ci_hi"], digits),
+                     "runs": f"{int(r['n_runs_a'])} vs {int(r['n_runs_b'])}", "verdict": r["verdict"]})
+    columns = ["claim", "comparison", "effect [95 % CI]", "runs", "verdict"]
+    return pd.DataFrame(rows, columns=columns).set_index("claim")
+
+
+def _number(x: float) -> str:
+    return f"{x:.3g}" if isinstance(x, (int, float)) and math.isfinite(x) else "n/a"
+
+
+def describe_claims(claims: pd.DataFrame) -> list[str]:
+    """One sentence per row of :func:`quadlab.analysis.claims_table`: the claim, the measure,
+    the verdict and the numbers behind it (or how many runs are still missing). Plain text
+    that is also safe to show as a Markdown list."""
+    lines = []
+    for _, row in claims.iterrows():
+        head = f"{row['claim']} ({row['metric']}; {row['comparison']})"
+        runs = f"{int(row['n_runs_a'])} and {int(row['n_runs_b'])} finished runs"
+        if row["verdict"] == "no data":
+            lines.append(f"{head}: no data yet ({runs}).")
+        else:
+            lines.append(f"{head}: {row['verdict']} ({runs}; effect {_number(row['effect'])}, "
+                         f"95 % CI {_number(row['ci_lo'])} to {_number(row['ci_hi'])}).")
+    return lines
+
+
+def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
+    """One sentence per condition of :func:`quadlab.analysis.gait_table`: how many final
+    episodes, over how many runs, carry each gait label, most common first (ties by name)."""
+    missing = {"condition", "run_id", "labels"} - set(gaits.columns)
+    if missing:
+        raise ValueError(f"gait table lacks columns {sorted(missing)}; expected the output of "
+                         "quadlab.analysis.gait_table")
+    lines = []
+    for condition, g in gaits.groupby("condition", sort=False):
+        labels = [lab.strip() for text in g["labels"] for lab in str(text).split(",") if lab.strip()]
+        counts = pd.Series(labels, dtype=str).value_counts()
+        ordered = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+        runs = g["run_id"].nunique()
+        parts = ", ".join(f"{n} {label}" for label, n in ordered)
+        lines.append(f"{condition}: {parts} ({len(labels)} final episodes of {runs} "
+                     f"run{'s' if runs != 1 else ''}).")
+    return lines
+
+
+def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
+    """Number of claims rows that are ``confirmed``, ``contradicted``, ``not resolved`` (any
+    "not resolved with N seeds") and ``no data``."""
+    v = claims["verdict"].astype(str)
+    return {
+        "confirmed": int((v == "confirmed").sum()),
+        "contradicted": int((v == "contradicted").sum()),
+        "not resolved": int(v.str.startswith("not resolved").sum()),
+        "no data": int((v == "no data").sum()),
+    }
+
+
+# --------------------------------------------------------------------------- settings and the body
+
+
+#: What each reference setting of :class:`RunConfig` means, in the order of the table.
+SAC_SETTINGS: dict[str, str] = {
+    "hidden": "hidden layers: actor and each of two critics",
+    "learning_rate": "Adam step size: actor, critics, temperature",
+    "gamma": "discount factor γ",
+    "tau": "target-network smoothing τ per gradient step",
+    "batch_size": "transitions per gradient step",
+    "buffer_size": "replay buffer capacity (transitions)",
+    "gradient_steps": "gradient steps per environment step",
+    "learning_starts": "random actions before learning starts",
+    "ent_coef": "temperature α ('auto': tuned to a target)",
+    "total_steps": "environment steps per run",
+    "eval_every": "steps between evaluations (one 'epoch')",
+    "eval_episodes": "deterministic episodes per evaluation",
+    "checkpoint_every": "steps between checkpoints",
+    "episode_steps": "control steps per episode (0.05 s each)",
+    "energy_weight": "weight of the squared controls (Eq. 1)",
+    "target_speed": "target speed of Eq. 1 (m/s)",
+}
+
+
+def format_setting(value: Any) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, int):
+        return f"{value:,}"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, tuple):
+        return " × ".join(format_setting(v) for v in value) if value else "()"
+    return str(value)
+
+
+def sac_settings_table(config: RunConfig | None = None) -> pd.DataFrame:
+    """The settings of :data:`SAC_SETTINGS`: the value in ``config`` (default: the reference
+    ``RunConfig()``, the paper's settings), the value in its quick-mode version, and the
+    meaning. Values are formatted as text (one column mixes numbers and names)."""
+    cfg = config if config is not None else RunConfig()
+    quick = cfg.quick()
+    rows = [{"setting": name, "reference": format_setting(getattr(cfg, name)),
+             "quick mode": format_setting(getattr(quick, name)), "meaning": meaning}
+            for name, meaning in SAC_SETTINGS.items()]
+    return pd.DataFrame(rows).set_index("setting")
+
+
+def left_joint_table(**model_kwargs) -> pd.DataFrame:
+    """:func:`quadlab.sim.model.joint_table` of the six left leg joints as a DataFrame indexed by
+    joint name (the right legs repeat the left legs' numbers), for the model variation given
+    by the keyword arguments of :func:`quadlab.sim.model.model_spec`."""
+    from quadlab.sim.model import joint_table
+
+    table = pd.DataFrame(joint_table(build_model(**model_kwargs))).set_index("joint")
+    return table.loc[list(JOINT_NAMES[:6])]
+
+
+# --------------------------------------------------------------------------- gait maps as text
+
+
+def _entry(x: float) -> str:
+    return f"{int(x):d}" if float(x).is_integer() else f"{x:.2f}"
+
+
+def map_text(maps: Mapping[str, str | GaitMap]) -> str:
+    """Gait maps as aligned text matrices, side by side under their titles: one row per
+    motor (named as in :data:`quadlab.sim.model.JOINT_NAMES`), one column per action entry
+    (``a0``, ``a1``, ...). A map with a delay gets a second block, its delayed matrix.
+    Compact enough for a 12 x 12 map to fit a book page."""
+    from quadlab.sim.model import JOINT_NAMES
+
+    blocks: list[tuple[str, np.ndarray]] = []
+    for title, gait in maps.items():
+        g = resolve_gait(gait)
+        blocks.append((title, g.now))
+        if g.delayed is not None:
+            blocks.append((f"{title}, {g.delay} steps ago", g.delayed))
+    if not blocks:
+        raise ValueError("no maps to show")
+    label_width = max(len(n) for n in JOINT_NAMES)
+    rendered = []
+    for title, m in blocks:
+        cells = [[_entry(x) for x in row] for row in m]
+        heads = [f"a{j}" for j in range(m.shape[1])]
+        width = max(max(len(c) for row in cells for c in row), max(len(h) for h in heads))
+        lines = [" ".join(h.rjust(width) for h in heads)] + [" ".join(c.rjust(width) for c in row) for row in cells]
+        block_width = max(len(lines[0]), len(title))
+        rendered.append([title.ljust(block_width)] + [line.ljust(block_width) for line in lines])
+    gap = "   "
+    out = [" " * label_width + gap + gap.join(b[0] for b in rendered),
+           " " * label_width + gap + gap.join(b[1] for b in rendered)]
+    for i, name in enumerate(JOINT_NAMES):
+        out.append(name.ljust(label_width) + gap + gap.join(b[i + 2] for b in rendered))
+    return "\n".join(line.rstrip() for line in out)
+
+
+__all__ = [
+    "FINAL_WINDOW",
+    "FINAL_METRICS",
+    "per_run_final",
+    "final_table",
+    "convergence_table",
+    "claims_view",
+    "describe_claims",
+    "verdict_counts",
+    "SAC_SETTINGS",
+    "format_setting",
+    "sac_settings_table",
+    "left_joint_table",
+    "map_text",
+]

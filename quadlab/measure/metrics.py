@@ -1,0 +1,117 @@
+"""What the paper measures, and what a biomechanist would measure, from a rollout.
+
+========================  ==================================================  ========
+metric                    definition                                          unit
+========================  ==================================================  ========
+distance                  sum_t v(t) dt (paper Eq. 2)                         m
+tracking_score            sum_t (v_target - |v(t) - v_target|): the released  m/s·step
+                          plotting code's "performance"
+energy_index              sum_t sum_i u_i(t)^2 (paper Eq. 3)                  --
+torque_squared            sum_t sum_i (gear_i u_i)^2 dt                       N²m²s
+abs_work                  sum_t sum_i |P_i(t)| dt, P = torque x joint speed   J
+positive_work             sum_t sum_i max(P_i(t), 0) dt                       J
+energy_per_metre          positive_work / distance                            J/m
+cost_of_transport         positive_work / (m g distance)                      --
+mean_speed                distance / (T dt)                                   m/s
+return                    sum_t reward(t) (paper Eq. 1)                       --
+========================  ==================================================  ========
+
+Joint power uses the mean joint speed over each control step (the angle change divided by
+dt), so the work over a step is exact while the motor torque is constant and the joint does
+not reverse within the 0.05 s step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from quadlab.measure.gait_analysis import analyze_gait
+from quadlab.measure.rollout import Rollout, run_episode
+from quadlab.sim.constants import G
+from quadlab.util.validate import integer
+
+#: Metric names in the order of :func:`rollout_metrics`.
+METRICS: tuple[str, ...] = (
+    "distance", "tracking_score", "energy_index", "torque_squared", "abs_work", "positive_work",
+    "energy_per_metre", "cost_of_transport", "mean_speed", "return", "steps",
+)
+
+
+def distance(r: Rollout) -> float:
+    return float(np.sum(r.velocity) * r.dt)
+
+
+def tracking_score(r: Rollout) -> float:
+    return float(np.sum(r.target_speed - np.abs(r.velocity - r.target_speed)))
+
+
+def energy_index(r: Rollout) -> float:
+    return float(np.sum(np.square(r.ctrl)))
+
+
+def torque_squared(r: Rollout) -> float:
+    return float(np.sum(np.square(r.torque)) * r.dt)
+
+
+def abs_work(r: Rollout) -> float:
+    return float(np.sum(np.abs(r.joint_power)) * r.dt)
+
+
+def positive_work(r: Rollout) -> float:
+    return float(np.sum(np.clip(r.joint_power, 0.0, None)) * r.dt)
+
+
+def cost_of_transport(work: float, mass: float, dist: float) -> float:
+    """Dimensionless cost of transport ``work / (m g d)``; NaN when the body did not move
+    forward (a cost per distance is meaningless then)."""
+    return work / (mass * G * dist) if dist > 0 else math.nan
+
+
+def rollout_metrics(r: Rollout) -> dict[str, float]:
+    """Every metric of the module table for one rollout."""
+    d = distance(r)
+    pw = positive_work(r)
+    return {
+        "distance": d,
+        "tracking_score": tracking_score(r),
+        "energy_index": energy_index(r),
+        "torque_squared": torque_squared(r),
+        "abs_work": abs_work(r),
+        "positive_work": pw,
+        "energy_per_metre": pw / d if d > 0 else math.nan,
+        "cost_of_transport": cost_of_transport(pw, r.mass, d),
+        "mean_speed": d / (r.steps * r.dt) if r.steps else math.nan,
+        "return": float(np.sum(r.reward)),
+        "steps": r.steps,
+    }
+
+
+def episode_record(r: Rollout) -> dict[str, Any]:
+    """Metrics plus gait analysis of one rollout, as one flat row."""
+    row: dict[str, Any] = rollout_metrics(r)
+    hip_height = float(np.mean(r.torso_height)) if r.steps else math.nan
+    gait = analyze_gait(r.foot_contact, r.dt, speed=row["mean_speed"], hip_height=hip_height)
+    row.update(gait.as_dict())
+    row["unstable"] = r.unstable
+    return row
+
+
+def evaluate(policy: Any, env, episodes: int = 3, seed: int = 0,
+             return_rollouts: bool = False) -> pd.DataFrame | tuple[pd.DataFrame, list[Rollout]]:
+    """Run ``episodes`` deterministic episodes (seeds ``seed``, ``seed + 1``, ...) and return
+    one tidy row per episode: the metrics, the gait summary, and the episode's seed.
+
+    ``policy`` is anything with SB3's ``predict`` or a plain callable ``obs -> action``.
+    """
+    integer("episodes", episodes)
+    rows, rollouts = [], []
+    for k in range(episodes):
+        r, _ = run_episode(policy, env, seed=seed + k)
+        rows.append({"episode": k, "seed": seed + k, **episode_record(r)})
+        rollouts.append(r)
+    frame = pd.DataFrame(rows)
+    return (frame, rollouts) if return_rollouts else frame

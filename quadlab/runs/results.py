@@ -1,0 +1,191 @@
+"""Self-describing run results: write them, verify them, load them as tidy tables.
+
+A run's folder ``<results>/<run_id>/`` holds:
+
+==================  ==========================================================================
+file                content
+==================  ==========================================================================
+``history.csv``     the evaluation history, one row per evaluation episode
+``policy.pt``       the final deterministic policy (SB3's SAC ``Actor``; ``Actor.load`` reads it)
+``rollouts.npz``    recorded evaluation episodes of the final policy (speeds, controls, joint
+                    power, foot contacts and forces; see :class:`quadlab.measure.rollout.Rollout`)
+``manifest.json``   configuration, seed, quadlab version, git commit, package versions,
+                    observation layout, status, timings and the SHA-256 of every file above
+==================  ==========================================================================
+
+The folder is assembled under a temporary name and renamed when complete, so a folder with a
+run's id is always whole. :func:`verify_run` refuses a folder whose manifest does not match
+this code (another observation layout or action size, a different format) or whose files
+are missing or altered.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from quadlab.measure.rollout import Rollout, load_rollouts, save_rollouts
+from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
+from quadlab.runs.provenance import git_commit, package_versions, quadlab_version
+from quadlab.sim.env import OBSERVATION_LAYOUT
+from quadlab.util.io import atomic_write_json, sha256
+
+FORMAT = 1
+RUN_FILES = ("history.csv", "policy.pt", "rollouts.npz")
+
+
+class ResultMismatch(ValueError):
+    """A stored result does not match this code or has been altered."""
+
+
+def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts: list[Rollout],
+              timings: dict[str, Any], commit: str | None = None) -> dict[str, Any]:
+    """Write a finished run into ``final`` (assembled in a temporary folder, then renamed)."""
+    from quadlab.measure.metrics import rollout_metrics
+
+    final = Path(final)
+    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    frame = pd.DataFrame(history, columns=HISTORY_COLUMNS)
+    frame.to_csv(tmp / "history.csv", index=False, float_format="%.8g")
+    model.actor.save(str(tmp / "policy.pt"))
+    save_rollouts(rollouts, tmp / "rollouts.npz")
+    final_metrics = pd.DataFrame([rollout_metrics(r) for r in rollouts]).mean().to_dict()
+    manifest = {
+        "format": FORMAT,
+        "run_id": cfg.run_id,
+        "condition": cfg.condition,
+        "seed": cfg.seed,
+        "config": cfg.to_dict(),
+        "status": "done",
+        "quadlab_version": quadlab_version(),
+        "git_commit": commit or git_commit(),
+        "packages": package_versions(),
+        "observation_layout": list(OBSERVATION_LAYOUT),
+        "action_dim": int(model.action_space.shape[0]),
+        "history_rows": len(frame),
+        "final_evaluation": final_metrics,
+        "timings": timings,
+        "files": {name: sha256(tmp / name) for name in RUN_FILES},
+    }
+    atomic_write_json(tmp / "manifest.json", manifest)
+    os.replace(tmp, final)  # atomic: the folder appears complete or not at all
+    return manifest
+
+
+def read_manifest(folder: Path) -> dict[str, Any]:
+    path = Path(folder) / "manifest.json"
+    if not path.exists():
+        raise ResultMismatch(f"{folder} has no manifest.json; it is not a complete quadlab run")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ResultMismatch(f"{path} is not valid JSON ({err})") from None
+
+
+def verify_run(folder: str | Path) -> dict[str, Any]:
+    """Check a run folder against this code and its own checksums; return its manifest.
+
+    Raises :class:`ResultMismatch` naming what does not match.
+    """
+    folder = Path(folder)
+    m = read_manifest(folder)
+    if m.get("format") != FORMAT:
+        raise ResultMismatch(f"{folder.name}: result format {m.get('format')!r}, this quadlab reads {FORMAT}")
+    if m.get("observation_layout") != list(OBSERVATION_LAYOUT):
+        raise ResultMismatch(
+            f"{folder.name}: made with observation layout {m.get('observation_layout')!r}, but this quadlab "
+            f"({quadlab_version()}) observes {list(OBSERVATION_LAYOUT)}; retrain the run")
+    try:
+        cfg = RunConfig.from_dict(m["config"])
+    except (KeyError, TypeError, ValueError) as err:
+        raise ResultMismatch(f"{folder.name}: its configuration does not load ({err})") from None
+    if cfg.run_id != folder.name or m.get("run_id") != folder.name:
+        raise ResultMismatch(f"{folder.name}: its configuration gives run id {cfg.run_id!r}; "
+                             "the manifest or the folder was altered")
+    from quadlab.sim.gaits import make_gait
+    expected_dim = make_gait(cfg.gait, cfg.gait_delay if cfg.gait == "delayed-gallop" else None).action_dim
+    if m.get("action_dim") != expected_dim:
+        raise ResultMismatch(f"{folder.name}: action size {m.get('action_dim')} but gait {cfg.gait!r} "
+                             f"has {expected_dim}")
+    for name in RUN_FILES:
+        path = folder / name
+        if not path.exists():
+            raise ResultMismatch(f"{folder.name}: file {name} is missing")
+        digest = sha256(path)
+        if digest != m.get("files", {}).get(name):
+            raise ResultMismatch(f"{folder.name}: {name} has checksum {digest[:12]}..., the manifest "
+                                 f"records {str(m.get('files', {}).get(name))[:12]}...; the file was altered")
+    return m
+
+
+def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None) -> dict[str, Any]:
+    """``done`` (verified), ``partial`` (a checkpoint exists) or ``missing``, with steps and time."""
+    from quadlab.runs.checkpoints import Checkpoints, default_cache_dir
+
+    folder = Path(results_dir) / cfg.run_id
+    row = {"run_id": cfg.run_id, "condition": cfg.condition, "seed": cfg.seed, "total_steps": cfg.total_steps}
+    if folder.exists():
+        m = verify_run(folder)
+        return {**row, "state": "done", "steps": cfg.total_steps, "wall_s": m["timings"].get("train_wall_s"),
+                "checkpoint_steps": cfg.total_steps}
+    checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
+    latest, progress = checkpoints.latest(), checkpoints.progress()
+    saved = json.loads((latest / "state.json").read_text())["timesteps"] if latest is not None else 0
+    if progress is not None or latest is not None:
+        steps = progress["timesteps"] if progress else saved
+        wall = progress["wall_time"] if progress else None
+        return {**row, "state": "partial", "steps": steps, "wall_s": wall, "checkpoint_steps": saved}
+    return {**row, "state": "missing", "steps": 0, "wall_s": 0.0, "checkpoint_steps": 0}
+
+
+def _config_columns(cfg: RunConfig) -> dict[str, Any]:
+    return {"run_id": cfg.run_id, "condition": cfg.condition, "gait": cfg.gait,
+            "target_speed": cfg.target_speed, "springs": cfg.springs, "seed": cfg.seed}
+
+
+def load_history(configs: Iterable[RunConfig], results_dir: str | Path) -> pd.DataFrame:
+    """All evaluation histories of the given runs as one tidy DataFrame.
+
+    Runs that are not finished are skipped and listed in ``frame.attrs["missing"]``; a run
+    that does not verify raises :class:`ResultMismatch`.
+    """
+    frames, missing = [], []
+    for cfg in configs:
+        folder = Path(results_dir) / cfg.run_id
+        if not folder.exists():
+            missing.append(cfg.run_id)
+            continue
+        verify_run(folder)
+        h = pd.read_csv(folder / "history.csv")
+        for k, v in _config_columns(cfg).items():
+            h[k] = v
+        frames.append(h)
+    columns = list(_config_columns(RunConfig())) + list(HISTORY_COLUMNS)
+    frame = pd.concat(frames, ignore_index=True)[columns] if frames else pd.DataFrame(columns=columns)
+    frame.attrs["missing"] = missing
+    return frame
+
+
+def load_final_rollouts(cfg: RunConfig, results_dir: str | Path) -> list[Rollout]:
+    """The recorded evaluation episodes of a run's final policy (verified first)."""
+    folder = Path(results_dir) / cfg.run_id
+    verify_run(folder)
+    return load_rollouts(folder / "rollouts.npz")
+
+
+def load_policy(folder: str | Path):
+    """The final policy of a run (an SB3 ``Actor``; it has ``predict``), verified first."""
+    from stable_baselines3.sac.policies import Actor
+
+    folder = Path(folder)
+    verify_run(folder)
+    return Actor.load(str(folder / "policy.pt"), device="cpu")

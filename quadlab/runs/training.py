@@ -1,0 +1,131 @@
+"""Train one run, top to bottom: build the learner, evaluate on a schedule, checkpoint,
+resume after a crash, and write the result folder.
+
+:func:`train_run` trains a :class:`~quadlab.runs.config.RunConfig` with Stable-Baselines3's
+SAC (:mod:`quadlab.runs.sac`), evaluates the deterministic policy every ``eval_every`` steps
+on a separate environment, checkpoints every ``checkpoint_every`` steps into a cache folder
+outside git (:mod:`quadlab.runs.checkpoints`), resumes from the latest checkpoint after a
+crash, and finally writes the run's result folder (:mod:`quadlab.runs.results`) under a
+temporary name that is renamed when complete.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadlab.measure.metrics import rollout_metrics
+from quadlab.measure.rollout import run_episode
+from quadlab.runs import results
+from quadlab.runs.checkpoints import Checkpoints, default_cache_dir
+from quadlab.runs.config import EVAL_SEED_OFFSET, HISTORY_METRICS, RunConfig, make_env
+from quadlab.runs.provenance import git_commit, timestamp
+from quadlab.runs.sac import make_sac
+from quadlab.sim.env import PlanarQuadrupedEnv
+
+
+def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timesteps: int,
+                         wall_time: float, return_rollouts: bool = False):
+    """Deterministic evaluation episodes: history rows (and the rollouts if asked)."""
+    rows, rollouts = [], []
+    for k in range(cfg.eval_episodes):
+        seed = EVAL_SEED_OFFSET + 1000 * cfg.seed + k
+        r, _ = run_episode(model, env, seed=seed)
+        m = rollout_metrics(r)
+        rows.append({"timesteps": timesteps, "wall_time": wall_time, "episode": k, "eval_seed": seed,
+                     **{name: m[name] for name in HISTORY_METRICS}})
+        rollouts.append(r)
+    return (rows, rollouts) if return_rollouts else rows
+
+
+# -- training -----------------------------------------------------------------------------
+
+
+def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints, clock: dict,
+              progress: bool, position: int, segments: list[dict], resumed_at: int | None = None):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm.auto import tqdm
+
+    class EvaluateAndCheckpoint(BaseCallback):
+        """Evaluate every ``eval_every`` steps and checkpoint every ``checkpoint_every``."""
+
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(total=cfg.total_steps, initial=int(self.model.num_timesteps),
+                            desc=cfg.run_id[:40], position=position, leave=False,
+                            disable=not progress, mininterval=2.0, unit="step")
+
+        def _on_step(self) -> bool:
+            steps = int(self.model.num_timesteps)
+            self.bar.update(1)
+            if steps % cfg.eval_every == 0:
+                rows = evaluate_policy_rows(self.model, eval_env, cfg, steps, clock["elapsed"]())
+                history.extend(rows)
+                checkpoints.write_progress(steps, clock["elapsed"]())
+                self.bar.set_postfix(distance=f"{np.mean([r['distance'] for r in rows]):.1f}")
+            return True
+
+        def _on_rollout_start(self) -> None:
+            # Between two environment steps (train_freq=1: before each one) the model, its
+            # replay buffer, the environment and the random generators agree; in _on_step
+            # the step's transition and gradient update are still to come.
+            steps = int(self.model.num_timesteps)
+            if steps % cfg.checkpoint_every == 0 and 0 < steps < cfg.total_steps and steps != resumed_at:
+                checkpoints.save(self.model, history, clock["elapsed"](), segments)
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return EvaluateAndCheckpoint()
+
+
+def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | None = None,
+              progress: bool = True, position: int = 0) -> dict[str, Any]:
+    """Train ``cfg`` (or resume it) and write its result folder ``results_dir/<run_id>``.
+
+    Returns the run's manifest. A run whose folder is already complete and verified is not
+    trained again.
+    """
+    import torch
+
+    results_dir = Path(results_dir)
+    final = results_dir / cfg.run_id
+    if final.exists():
+        return results.verify_run(final)
+
+    checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
+    env, eval_env = make_env(cfg), make_env(cfg)
+    latest = checkpoints.latest()
+    if latest is not None:
+        model, history, wall_before, segments = checkpoints.load(latest, env)
+    else:
+        model, history, wall_before, segments = make_sac(cfg, env), [], 0.0, []
+    start = time.perf_counter()
+    clock = {"elapsed": lambda: wall_before + time.perf_counter() - start}
+    commit = git_commit()  # the code that trains, not whatever is checked out at the end
+    # One segment per process that trained the run: when it started, from which step, and
+    # with which code, so a run resumed across sessions records every commit it ran under.
+    resumed_at = int(model.num_timesteps) if latest is not None else None
+    segments = [*segments, {"started": timestamp(),
+                            "from_steps": int(model.num_timesteps), "commit": commit}]
+
+    remaining = cfg.total_steps - int(model.num_timesteps)
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, reset_num_timesteps=latest is None,
+                    callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position,
+                                       segments, resumed_at))
+    train_wall = clock["elapsed"]()
+
+    _, rollouts = evaluate_policy_rows(model, eval_env, cfg, cfg.total_steps, train_wall, return_rollouts=True)
+    manifest = results.write_run(
+        final, cfg, model, history, rollouts, commit=commit,
+        timings={"started": segments[0]["started"] or segments[-1]["started"],
+                 "finished": timestamp(),
+                 "train_wall_s": train_wall, "steps_per_s": cfg.total_steps / train_wall if train_wall else None,
+                 "torch_threads": torch.get_num_threads(),
+                 "resumed_from_steps": [seg["from_steps"] for seg in segments[1:]], "segments": segments},
+    )
+    checkpoints.clear()
+    return manifest

@@ -1,0 +1,168 @@
+"""The planar quadruped model and its variations.
+
+The MJCF file ``assets/planar_quadruped.xml`` holds the default body. Every variation the
+book studies (the paper's three joint-spring conditions, stiffness and damping scales,
+per-joint values, body masses) is applied here through :class:`mujoco.MjSpec`, so no XML
+is ever edited by hand.
+
+Joint and actuator order (the reference's): left hind thigh, shin, foot; left fore thigh,
+shin, foot; then the same six on the right. Foot order for contacts: LF, RF, LH, RH (the
+order of gait diagrams).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from importlib import resources
+
+import mujoco
+import numpy as np
+
+from quadlab.sim.constants import BODY_NAMES, FEET, JOINT_KINDS, JOINT_NAMES, LIMBS, SEGMENTS, SIDES
+from quadlab.util.validate import finite_number
+
+__all__ = [
+    "BODY_NAMES", "FEET", "JOINT_KINDS", "JOINT_NAMES", "JOINT_PROPERTIES", "LIMBS", "SEGMENTS", "SIDES",
+    "SPRING_CONDITIONS", "build_model", "joint_table", "model_spec", "total_mass",
+]
+
+MODEL_FILE = "planar_quadruped.xml"
+
+#: Damping (N·m·s/rad) per joint kind for the paper's joint-spring conditions, as in the
+#: authors' released models. Stiffness is the same in all three (the paper's text says both
+#: were changed; the released files change only damping).
+SPRING_CONDITIONS: dict[str, dict[str, float]] = {
+    "default": {"hind_thigh": 6.0, "hind_shin": 4.5, "hind_foot": 3.0,
+                "fore_thigh": 4.5, "fore_shin": 3.0, "fore_foot": 1.5},
+    "min": {"hind_thigh": 7.5, "hind_shin": 6.0, "hind_foot": 4.5,
+            "fore_thigh": 6.0, "fore_shin": 4.5, "fore_foot": 3.0},
+    "max": {"hind_thigh": 4.5, "hind_shin": 3.0, "hind_foot": 1.5,
+            "fore_thigh": 3.5, "fore_shin": 2.0, "fore_foot": 0.5},
+}
+JOINT_PROPERTIES = ("stiffness", "damping", "armature")
+
+
+def _kind_of(joint: str) -> str:
+    return f"{'hind' if joint[1] == 'h' else 'fore'}_{joint.split('_')[1]}"
+
+
+def _joints_for(key: str) -> list[str]:
+    """Resolve a per-joint override key: a joint name, a joint kind, or 'all'."""
+    if key in JOINT_NAMES:
+        return [key]
+    if key in JOINT_KINDS:
+        return [j for j in JOINT_NAMES if _kind_of(j) == key]
+    if key == "all":
+        return list(JOINT_NAMES)
+    raise ValueError(
+        f"unknown joint {key!r}; allowed: 'all', one of {list(JOINT_KINDS)} or {list(JOINT_NAMES)}"
+    )
+
+
+def model_spec(
+    springs: str = "default",
+    stiffness_scale: float = 1.0,
+    damping_scale: float = 1.0,
+    joints: Mapping[str, Mapping[str, float]] | None = None,
+    body_masses: Mapping[str, float] | None = None,
+) -> mujoco.MjSpec:
+    """Return an editable :class:`mujoco.MjSpec` of the quadruped with variations applied.
+
+    Args:
+        springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"`` (the damping
+            sets of the authors' released models; see :data:`SPRING_CONDITIONS`).
+        stiffness_scale: factor on every leg joint's stiffness, applied after ``springs``.
+        damping_scale: factor on every leg joint's damping, applied after ``springs``.
+        joints: per-joint values that replace the above, keyed by a joint name
+            (``"lh_thigh"``), a joint kind for both sides (``"hind_thigh"``) or ``"all"``;
+            each value maps ``"stiffness"``, ``"damping"`` or ``"armature"`` to a number.
+        body_masses: new total mass in kg for named bodies (``"torso"`` includes head, tail
+            and ears, scaled together; a leg segment such as ``"lh_thigh"``).
+    """
+    if springs not in SPRING_CONDITIONS:
+        raise ValueError(f"unknown spring condition {springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")
+    stiffness_scale = finite_number("stiffness_scale", stiffness_scale, minimum=0)
+    damping_scale = finite_number("damping_scale", damping_scale, minimum=0)
+    xml = resources.files("quadlab.sim.assets").joinpath(MODEL_FILE).read_text()
+    spec = mujoco.MjSpec.from_string(xml)
+
+    damping = SPRING_CONDITIONS[springs]
+    for name in JOINT_NAMES:
+        joint = spec.joint(name)
+        joint.stiffness = _poly(joint.stiffness[0] * stiffness_scale)
+        joint.damping = _poly(damping[_kind_of(name)] * damping_scale)
+
+    for key, values in (joints or {}).items():
+        for name in _joints_for(key):
+            joint = spec.joint(name)
+            for prop, value in values.items():
+                if prop not in JOINT_PROPERTIES:
+                    raise ValueError(f"unknown joint property {prop!r} for {key!r}; allowed: {list(JOINT_PROPERTIES)}")
+                value = finite_number(f"{prop} of {key}", value, minimum=0)
+                setattr(joint, prop, value if prop == "armature" else _poly(value))
+
+    for body_name, mass in (body_masses or {}).items():
+        if body_name not in BODY_NAMES:
+            raise ValueError(f"unknown body {body_name!r}; allowed: {list(BODY_NAMES)}")
+        mass = finite_number(f"mass of {body_name}", mass, above=0)
+        body = spec.body(body_name)
+        geoms = [g for g in body.geoms]
+        total = sum(g.mass for g in geoms)
+        for g in geoms:
+            g.mass = g.mass * mass / total
+    return spec
+
+
+def _poly(value: float) -> np.ndarray:
+    # MuJoCo 4 stores joint stiffness and damping as polynomial coefficients; we use the
+    # linear term only.
+    return np.array([value, 0.0, 0.0])
+
+
+def build_model(**kwargs) -> mujoco.MjModel:
+    """Compile the quadruped (see :func:`model_spec` for the keyword arguments)."""
+    return model_spec(**kwargs).compile()
+
+
+def total_mass(model: mujoco.MjModel) -> float:
+    """Total mass of the robot in kg."""
+    return float(np.sum(model.body_mass))
+
+
+def joint_table(model: mujoco.MjModel) -> list[dict[str, float | str]]:
+    """One row per leg joint: range, stiffness, damping, armature, gear, and the
+    linearised natural frequency and damping ratio of the joint alone (its child
+    segments' inertia about the joint axis at the spring's rest angle, body fixed)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    rows = []
+    for i, name in enumerate(JOINT_NAMES):
+        jid = model.joint(name).id
+        dof = model.jnt_dofadr[jid]
+        # Effective inertia about the joint: diagonal of the joint-space mass matrix
+        # (includes armature), which for a fixed torso is the subtree's inertia.
+        inertia = _dof_inertia(model, data, dof)
+        k = float(model.jnt_stiffness[jid])
+        c = float(model.dof_damping[dof])
+        omega = math.sqrt(k / inertia) if k > 0 else 0.0
+        rows.append({
+            "joint": name,
+            "range_lo": float(model.jnt_range[jid][0]),
+            "range_hi": float(model.jnt_range[jid][1]),
+            "stiffness": k,
+            "damping": c,
+            "armature": float(model.dof_armature[dof]),
+            "gear": float(model.actuator_gear[i][0]),
+            "inertia": inertia,
+            "natural_frequency_hz": omega / (2 * math.pi),
+            "damping_ratio": c / (2 * math.sqrt(k * inertia)) if k > 0 else float("inf"),
+            "max_static_deflection": float(model.actuator_gear[i][0]) / k if k > 0 else float("inf"),
+        })
+    return rows
+
+
+def _dof_inertia(model: mujoco.MjModel, data: mujoco.MjData, dof: int) -> float:
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    return float(full[dof, dof])
