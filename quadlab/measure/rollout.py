@@ -159,7 +159,7 @@ def save_rollouts(rollouts: list[Rollout], path: str | Path) -> None:
         for k, v in r.to_arrays().items():
             arrays[f"{i}/{k}"] = v
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # the stub mistakes **arrays for allow_pickle
     atomic_write_bytes(Path(path), buf.getvalue())
 
 

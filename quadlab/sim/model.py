@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 from importlib import resources
 
 import mujoco
@@ -130,7 +131,7 @@ def total_mass(model: mujoco.MjModel) -> float:
     return float(np.sum(model.body_mass))
 
 
-def joint_table(model: mujoco.MjModel) -> list[dict[str, float | str]]:
+def joint_table(model: mujoco.MjModel) -> list[dict[str, Any]]:
     """One row per leg joint: range, stiffness, damping, armature, gear, and the
     linearised natural frequency and damping ratio of the joint alone (its child
     segments' inertia about the joint axis at the spring's rest angle, body fixed)."""
