@@ -195,8 +195,8 @@ def froude_number(speed: float, hip_height: float, g: float = G) -> float:
 
 
 def _flight_starts(arr: np.ndarray) -> np.ndarray:
+    """Step indices where a flight phase (no foot in contact) begins."""
     airborne = np.asarray(~arr.any(axis=1))
-    airborne = ~arr.any(axis=1)
     return np.array([s for s, _ in _runs(airborne)], dtype=int)
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
 from importlib import resources
+from typing import Any
 
 import mujoco
 import numpy as np
