@@ -1,6 +1,7 @@
 # quadlab: build, test and check the library and its executable book.
 #
 #   make test           the one test command (CI runs exactly this, through .ci/run)
+#   make lint           ruff (lint and format), mypy on the core layers, the import layers
 #   make book           full build of the book into _build/html (every page re-executed)
 #   make browser-check  open every built chapter in headless Chromium and check it
 #   make clean          remove _build
@@ -33,10 +34,10 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JB_FLAGS := -W -n --keep-going --all
 
-.PHONY: help env web-assets test unit-tests nbval book book-quick browser-check clean
+.PHONY: help env web-assets test lint unit-tests nbval book book-quick browser-check clean
 
 help:
-	@echo "make test | book | browser-check | clean   (see the Makefile header)"
+	@echo "make test | lint | book | browser-check | clean   (see the Makefile header)"
 
 # ---------------------------------------------------------------- environment
 $(STAMP): requirements.txt pyproject.toml
@@ -63,10 +64,20 @@ web-assets: $(WEB_ASSETS)
 # The one test command. Every step must pass; make stops at the first that fails
 # (pytest's exit code 5, "no tests collected", is a failure too).
 test: $(STAMP)
+	$(MAKE) lint
 	$(MAKE) unit-tests
 	$(MAKE) nbval
 	$(MAKE) book-quick
 	$(MAKE) browser-check
+
+# Style and structure: ruff's lint rules and formatter, mypy on the core layers (util, sim,
+# measure, runs), and the layer order of [tool.importlinter] (all configured in pyproject.toml).
+LINTED := quadlab tests scripts
+lint: $(STAMP)
+	$(VENV)/bin/ruff check $(LINTED)
+	$(VENV)/bin/ruff format --check $(LINTED)
+	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports
 
 unit-tests: $(STAMP)
 	QUADLAB_QUICK=1 MUJOCO_GL=$(MUJOCO_GL) $(PY) -m pytest tests
