@@ -2,7 +2,9 @@
 
 A run is described by one frozen :class:`RunConfig` (serialisable, with a stable id derived
 from its content). Every field is checked when the configuration is made, so a bad value is
-refused with its name and the allowed range before any training starts.
+refused with its name and the allowed range before any training starts, and every value is
+stored in one canonical form (floats as ``float``, integers as ``int``, masses sorted by
+body), so equal settings written differently (``5`` and ``5.0``) are one run with one id.
 """
 
 from __future__ import annotations
@@ -10,9 +12,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
+from quadlab.sim.constants import BODY_NAMES
 from quadlab.sim.env import PlanarQuadrupedEnv
 from quadlab.sim.gaits import GAITS
 from quadlab.sim.model import SPRING_CONDITIONS
@@ -26,59 +33,104 @@ HISTORY_COLUMNS = ("timesteps", "wall_time", "episode", "eval_seed") + HISTORY_M
 #: Evaluation episodes use their own seeds, the same at every evaluation of a run.
 EVAL_SEED_OFFSET = 1_000_000
 
+#: The float fields and their allowed ranges (the bounds of :func:`finite_number`).
+FLOAT_RANGES: dict[str, dict[str, float]] = {
+    "target_speed": {"minimum": 0}, "stiffness_scale": {"minimum": 0}, "damping_scale": {"minimum": 0},
+    "energy_weight": {"minimum": 0}, "learning_rate": {"above": 0},
+    "gamma": {"above": 0, "maximum": 1}, "tau": {"above": 0, "maximum": 1},
+}
+#: The integer fields and their smallest allowed value.
+INT_MINIMA: dict[str, int] = {
+    "episode_steps": 1, "seed": 0, "total_steps": 1, "eval_every": 1, "eval_episodes": 1, "checkpoint_every": 1,
+    "batch_size": 1, "buffer_size": 1, "learning_starts": 0, "gradient_steps": 1,
+}
+_ENT_COEF_ALLOWED = "'auto', 'auto_<initial value > 0>' or a finite number > 0"
+
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Everything that defines one training run. Defaults are the paper's settings.
+    """Everything that defines one training run. Defaults are the paper's settings."""
 
-    Task and body: ``gait``, ``target_speed``, ``springs``, ``stiffness_scale``,
-    ``damping_scale``, ``body_masses`` (body name -> kg), ``gait_delay``, ``energy_weight``,
-    ``episode_steps``. Budget: ``total_steps`` (400k), ``eval_every`` (1000, one "epoch"),
-    ``eval_episodes`` (3), ``checkpoint_every`` (20k). SAC: two hidden layers of 256 for the
-    policy and both critics, ``learning_rate`` 3e-4, ``gamma`` 0.99, ``tau`` 0.005,
-    ``batch_size`` 256, ``buffer_size`` 1e6, one gradient step per environment step,
-    automatic entropy tuning, ``learning_starts`` 1000 uniformly random steps.
-    """
-
+    # -- task and body --
     gait: str = "none"
+    """Gait map, one of :data:`quadlab.sim.gaits.GAITS`."""
     target_speed: float = 3.0
+    """Speed the reward asks for, m/s (finite, >= 0)."""
     springs: str = "default"
+    """Joint-spring condition: ``"min"``, ``"default"`` or ``"max"``."""
     stiffness_scale: float = 1.0
+    """Factor on every leg joint's stiffness (finite, >= 0)."""
     damping_scale: float = 1.0
+    """Factor on every leg joint's damping (finite, >= 0)."""
     body_masses: tuple[tuple[str, float], ...] = ()
+    """New masses in kg (> 0) by body name; a dict is accepted and stored as sorted pairs."""
     gait_delay: int | None = None
+    """Delay in control steps (>= 0) of gait ``"delayed-gallop"`` only; None: its default."""
     energy_weight: float = 0.1
+    """Weight of the energy penalty in the reward (finite, >= 0)."""
     episode_steps: int = 1000
+    """Control steps per episode."""
     seed: int = 0
+    """Seed of the learner and the training environment (>= 0)."""
+    # -- budget --
     total_steps: int = 400_000
+    """Environment steps of training."""
     eval_every: int = 1000
+    """Steps between evaluations (one "epoch"; at most ``total_steps``)."""
     eval_episodes: int = 3
+    """Deterministic episodes per evaluation."""
     checkpoint_every: int = 20_000
+    """Steps between checkpoints (beyond ``total_steps``: none before the end)."""
+    # -- SAC --
     learning_rate: float = 3e-4
+    """Adam step size of the actor, the critics and the entropy coefficient (> 0)."""
     gamma: float = 0.99
+    """Discount factor, in (0, 1]."""
     tau: float = 0.005
+    """Polyak factor of the target critics, in (0, 1]."""
     batch_size: int = 256
+    """Transitions per gradient step."""
     buffer_size: int = 1_000_000
+    """Replay buffer capacity (at least ``batch_size``)."""
     learning_starts: int = 1000
+    """Uniformly random steps that fill the buffer before learning (>= 0)."""
     gradient_steps: int = 1
+    """Gradient steps per environment step."""
     hidden: tuple[int, ...] = (256, 256)
+    """Hidden layer widths of the policy and of both critics."""
     ent_coef: str | float = "auto"
+    """Entropy coefficient: ``"auto"`` (tuned, starting at 1), ``"auto_0.1"`` (tuned, starting
+    at 0.1) or a fixed number > 0, as Stable-Baselines3 accepts."""
 
     def __post_init__(self) -> None:
-        if isinstance(self.body_masses, dict):
-            object.__setattr__(self, "body_masses", tuple(sorted(self.body_masses.items())))
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        if self.gait not in GAITS:
+        # A frozen dataclass: the canonical values are written with object.__setattr__.
+        if not isinstance(self.gait, str) or self.gait not in GAITS:
             raise ValueError(f"unknown gait {self.gait!r}; allowed: {list(GAITS)}")
-        if self.springs not in SPRING_CONDITIONS:
+        if not isinstance(self.springs, str) or self.springs not in SPRING_CONDITIONS:
             raise ValueError(f"unknown spring condition {self.springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")
-        # Checked, not converted: the run id hashes the values as given.
-        finite_number("target_speed", self.target_speed, minimum=0)
-        for name in ("total_steps", "eval_every", "eval_episodes", "checkpoint_every", "batch_size",
-                     "buffer_size", "episode_steps", "gradient_steps"):
-            integer(name, getattr(self, name))
-        integer("seed", self.seed, minimum=0)
-        integer("learning_starts", self.learning_starts, minimum=0)
+        clean: dict[str, Any] = {"gait": str(self.gait), "springs": str(self.springs)}
+        for name, bounds in FLOAT_RANGES.items():
+            clean[name] = finite_number(name, getattr(self, name), **bounds) + 0.0  # + 0.0: -0.0 is 0.0
+        for name, minimum in INT_MINIMA.items():
+            clean[name] = integer(name, getattr(self, name), minimum=minimum)
+        clean["body_masses"] = _body_masses(self.body_masses)
+        clean["hidden"] = _hidden(self.hidden)
+        clean["ent_coef"] = _ent_coef(self.ent_coef)
+        if self.gait_delay is not None:
+            if self.gait != "delayed-gallop":
+                raise ValueError(f"gait_delay is only used by gait 'delayed-gallop', "
+                                 f"got gait_delay={self.gait_delay!r} with gait {self.gait!r}")
+            clean["gait_delay"] = integer("gait_delay", self.gait_delay, minimum=0)
+        # Settings that only make sense together: an evaluation before the end (else the run
+        # has no learning curve), and a buffer that holds a batch.
+        if clean["eval_every"] > clean["total_steps"]:
+            raise ValueError(f"eval_every must be at most total_steps ({clean['total_steps']}), "
+                             f"got {clean['eval_every']}")
+        if clean["buffer_size"] < clean["batch_size"]:
+            raise ValueError(f"buffer_size must be at least batch_size ({clean['batch_size']}), "
+                             f"got {clean['buffer_size']}")
+        for name, value in clean.items():
+            object.__setattr__(self, name, value)
 
     # -- identity ---------------------------------------------------------------------
 
@@ -89,16 +141,14 @@ class RunConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> RunConfig:
+    def from_dict(cls, d: Mapping[str, Any]) -> RunConfig:
+        """The inverse of :meth:`to_dict` (also for a manifest's JSON or a grid file's mapping)."""
+        if not isinstance(d, Mapping):
+            raise ValueError(f"run settings must be a mapping, got {d!r}")
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
         if unknown:
-            raise ValueError(f"unknown run settings {sorted(unknown)}; allowed: {sorted(known)}")
-        d = dict(d)
-        if "body_masses" in d:
-            d["body_masses"] = tuple(sorted(dict(d["body_masses"]).items()))
-        if "hidden" in d:
-            d["hidden"] = tuple(d["hidden"])
+            raise ValueError(f"unknown run settings {sorted(unknown, key=str)}; allowed: {sorted(known)}")
         return cls(**d)
 
     @property
@@ -140,6 +190,53 @@ class RunConfig:
         )
 
 
+def _body_masses(value: Any) -> tuple[tuple[str, float], ...]:
+    """A mapping (or the stored pairs) of body name to mass, as pairs sorted by name."""
+    allowed = "a mapping of body name to mass in kg"
+    if isinstance(value, Mapping):
+        pairs = list(value.items())
+    elif isinstance(value, (list, tuple)) and all(isinstance(p, (list, tuple)) and len(p) == 2 for p in value):
+        pairs = [(p[0], p[1]) for p in value]
+    else:
+        raise ValueError(f"body_masses must be {allowed}, got {value!r}")
+    for name, _ in pairs:
+        if name not in BODY_NAMES:
+            raise ValueError(f"body_masses: unknown body {name!r}; allowed: {list(BODY_NAMES)}")
+    if len({name for name, _ in pairs}) < len(pairs):  # pairs naming a body twice: which mass?
+        raise ValueError(f"body_masses must be {allowed}, got {value!r}")
+    return tuple(sorted((str(name), finite_number(f"body_masses[{name!r}]", mass, above=0)) for name, mass in pairs))
+
+
+def _hidden(value: Any) -> tuple[int, ...]:
+    """Layer widths as a tuple of ints (a list, a tuple or a 1-D array of positive integers)."""
+    items = value.tolist() if isinstance(value, np.ndarray) else value
+    if isinstance(items, (list, tuple)) and items:
+        try:
+            return tuple(integer("hidden", width) for width in items)
+        except ValueError:
+            pass  # reported below with the whole value
+    raise ValueError(f"hidden must be a non-empty list of positive integers, got {value!r}")
+
+
+def _ent_coef(value: Any) -> str | float:
+    """SB3's entropy coefficient in one spelling: ``"auto"``, ``"auto_<float>"`` or a float."""
+    if isinstance(value, str):
+        if value == "auto":
+            return value
+        if value.startswith("auto_"):
+            try:
+                start = float(value[len("auto_"):])
+            except ValueError:
+                start = math.nan
+            if math.isfinite(start) and start > 0:
+                # "auto_1" is SB3's "auto"; one spelling per starting value keeps one id per run
+                return "auto" if start == 1 else f"auto_{start!r}"
+    elif isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)):
+        if math.isfinite(value) and value > 0:
+            return float(value)
+    raise ValueError(f"ent_coef must be {_ENT_COEF_ALLOWED}, got {value!r}")
+
+
 _DEFAULTS = RunConfig()
 
 
@@ -149,8 +246,5 @@ def default_config(**overrides: Any) -> RunConfig:
     return cfg.quick() if is_quick() else cfg
 
 
-
 def make_env(cfg: RunConfig, **kwargs: Any) -> PlanarQuadrupedEnv:
     return PlanarQuadrupedEnv(**cfg.env_kwargs(), **kwargs)
-
-
