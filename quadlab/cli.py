@@ -1,4 +1,12 @@
-"""The ``quadlab`` command line: train, sweep, status, evaluate, video, figures, bench."""
+"""The ``quadlab`` command line: train, sweep, status, evaluate, video, figures.
+
+(The benchmarks are a separate command, ``python -m quadlab.bench``.)
+
+A mistake in what the user gave (a value out of range, a file where a folder is needed, a
+run folder that does not verify) is reported as one line, ``quadlab <command>: error: ...``,
+with exit status 2; options and paths are checked before any work starts. Anything else is
+a bug and keeps its traceback.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +17,10 @@ from pathlib import Path
 
 from quadlab.sim.gaits import GAITS
 from quadlab.sim.model import SPRING_CONDITIONS
+from quadlab.util.validate import integer
+
+#: Video formats ``quadlab video`` writes: suffix -> the codec mediapy is given.
+VIDEO_CODECS = {".mp4": "h264", ".webm": "vp9", ".gif": "gif"}
 
 
 def _add_results(p: argparse.ArgumentParser) -> None:
@@ -70,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("video", help="render a finished run's policy to a video")
     p.add_argument("run", type=Path)
-    p.add_argument("-o", "--output", type=Path, required=True, help="output .mp4 or .webm")
+    p.add_argument("-o", "--output", type=Path, required=True, help="output .mp4, .webm or .gif")
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
@@ -96,6 +108,8 @@ def _status_summary(table, workers: int | None = None) -> str:
 
     counts = table["state"].value_counts()
     parts = [f"{int(counts.get(k, 0))} {k}" for k in ("done", "partial", "missing")]
+    if counts.get("corrupt", 0):
+        parts.append(f"{int(counts['corrupt'])} corrupt")
     lines = [f"{len(table)} runs: " + ", ".join(parts)]
     steps = float(table["steps"].sum())
     wall_h = float(table["wall_min"].sum()) / 60
@@ -114,14 +128,80 @@ def _status_summary(table, workers: int | None = None) -> str:
     return "\n".join(lines)
 
 
+def _nearest_existing(path: Path) -> Path:
+    return next(p for p in (path, *path.parents) if p.exists())  # "." or "/" at the latest
+
+
+def _check_folder(option: str, path: Path | None, must_exist: bool = False) -> None:
+    """A folder the command reads or makes: not a file, nor inside one."""
+    if path is None:
+        return
+    if must_exist and not path.exists():
+        raise ValueError(f"{option}: results folder {path} does not exist")
+    found = _nearest_existing(path)
+    if not found.is_dir():
+        raise ValueError(f"{option} {path}" + (": " if found != path else " ") + f"{found} is a file; give a folder")
+
+
+def _check_args(args) -> None:
+    """Refuse bad values and paths up front: a run must not train for hours only to fail
+    writing its result, nor a video render before its name is found unusable."""
+    _check_folder("--results", getattr(args, "results", None), must_exist=args.command in ("status", "figures"))
+    _check_folder("--cache", getattr(args, "cache", None))
+    if args.command == "figures":
+        _check_folder("-o", args.output)
+    if getattr(args, "seed", None) is not None:
+        integer("--seed", args.seed, minimum=0)
+    if args.command == "train":
+        for option in ("--steps", "--eval-every", "--eval-episodes"):
+            value = getattr(args, option[2:].replace("-", "_"))
+            if value is not None:
+                integer(option, value)
+    if args.command == "evaluate":
+        integer("--episodes", args.episodes)
+    if args.command == "video":
+        allowed = ", ".join(VIDEO_CODECS)
+        if args.output.is_dir():
+            raise ValueError(f"-o {args.output} is a folder; give a video file name ending in {allowed}")
+        if not _nearest_existing(args.output.parent).is_dir():
+            raise ValueError(f"-o {args.output}: {_nearest_existing(args.output.parent)} is a file, not a folder")
+        suffix = args.output.suffix.lower()
+        if suffix not in VIDEO_CODECS:
+            raise ValueError(f"-o {args.output}: {f'unknown video format {suffix!r}' if suffix else 'no suffix'}; "
+                             f"allowed: {allowed}")
+        integer("--steps", args.steps)
+        for name, value in zip(("W", "H"), args.size):
+            integer(f"--size {name}", value)
+
+
+#: OS errors that, about a path the user named, are the user's to fix (not a bug).
+_PATH_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
+
+
+def _names_user_path(err: OSError, args) -> bool:
+    """Whether ``err`` is about a path given on the command line, one inside it, or a
+    folder on the way to it (which the command may have had to make)."""
+    given = [Path(v).absolute() for v in vars(args).values() if isinstance(v, Path)]
+    if isinstance(getattr(args, "experiment", None), str):
+        given.append(Path(args.experiment).absolute())  # a grid file
+    hit = [Path(str(n)).absolute() for n in (err.filename, err.filename2) if n is not None]
+    return any(h == g or g in h.parents or h in g.parents for h in hit for g in given)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(argv)  # its own errors print the usage line and exit 2
     try:
+        _check_args(args)
         return _dispatch(args)
-    except ValueError as err:  # bad input: one clear line, no traceback
-        print(f"quadlab {args.command}: error: {err}", file=sys.stderr)
-        return 2
+    except ValueError as err:  # bad input, a run folder that does not verify (ResultMismatch)
+        message = str(err)
+    except _PATH_ERRORS as err:
+        if not _names_user_path(err, args):
+            raise  # about none of the user's paths: a bug, keep its traceback
+        message = f"{err.filename}: {err.strerror}"
+    print(f"quadlab {args.command}: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2
 
 
 def _dispatch(args) -> int:
@@ -161,10 +241,14 @@ def _dispatch(args) -> int:
 
         from quadlab.runs.results import run_state
 
-        table = pd.DataFrame([run_state(c, args.results, args.cache) for c in _configs(args)])
+        # Not strict: a corrupt run shows as such, with its reason below the table.
+        table = pd.DataFrame([run_state(c, args.results, args.cache, strict=False) for c in _configs(args)])
         table["wall_min"] = (table.pop("wall_s").astype(float) / 60).round(1)
+        problems = table.pop("problem").dropna()
         with pd.option_context("display.width", 160, "display.max_rows", 500):
             print(table.drop(columns=["run_id"]).to_string(index=False))
+        for problem in problems:
+            print(f"corrupt: {problem}")
         print(_status_summary(table))
         return 0
     if args.command == "evaluate":
@@ -176,6 +260,7 @@ def _dispatch(args) -> int:
 
         cfg = RunConfig.from_dict(read_manifest(args.run)["config"])
         frame = evaluate(load_policy(args.run), make_env(cfg), episodes=args.episodes, seed=args.seed)
+        assert isinstance(frame, pd.DataFrame)  # without return_rollouts; narrows the type for mypy
         with pd.option_context("display.width", 200):
             print(frame.to_string(index=False))
         return 0
@@ -188,8 +273,7 @@ def _dispatch(args) -> int:
         policy = load_policy(args.run)
         env = make_env(cfg, render_mode="rgb_array", width=args.size[0], height=args.size[1])
         frames, _ = render_episode(policy, env, seed=args.seed, steps=args.steps)
-        path = write_video(frames, args.output, fps=1 / env.dt,
-                           codec="vp9" if args.output.suffix == ".webm" else "h264")
+        path = write_video(frames, args.output, fps=1 / env.dt, codec=VIDEO_CODECS[args.output.suffix.lower()])
         print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB, {len(frames)} frames)")
         return 0
     if args.command == "figures":

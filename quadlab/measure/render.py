@@ -38,8 +38,8 @@ def render_episode(policy: Any, env, seed: int | None = None, steps: int | None 
 
 def write_video(frames: list[np.ndarray], path: str | Path, fps: float = 20.0,
                 codec: str = "h264", crf: int = 30) -> Path:
-    """Write frames to ``path`` (mp4 or webm; written under a temporary name, then
-    renamed). A higher ``crf`` makes a smaller file."""
+    """Write frames to ``path`` (mp4 or webm; gif with ``codec="gif"``; written under a
+    temporary name, then renamed). A higher ``crf`` makes a smaller file."""
     import mediapy
 
     if not frames:
@@ -48,7 +48,11 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: float = 20.0,
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    mediapy.write_video(tmp, np.asarray(frames), fps=fps, codec=codec, crf=crf)
+    try:
+        mediapy.write_video(tmp, np.asarray(frames), fps=fps, codec=codec, crf=crf)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # ffmpeg may have begun the file before it failed
+        raise
     tmp.replace(path)
     return path
 

@@ -81,14 +81,44 @@ def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts:
     return manifest
 
 
-def read_manifest(folder: Path) -> dict[str, Any]:
-    path = Path(folder) / "manifest.json"
-    if not path.exists():
-        raise ResultMismatch(f"{folder} has no manifest.json; it is not a complete quadlab run")
+#: Manifest entries that readers use directly, each a JSON object.
+_MANIFEST_OBJECTS = ("config", "timings", "files", "final_evaluation")
+_JSON_TYPES = {dict: "object", list: "array", str: "string", int: "number", float: "number", bool: "boolean",
+               type(None): "null"}
+
+
+def _json_type(value: Any) -> str:
+    return _JSON_TYPES.get(type(value), type(value).__name__)
+
+
+def read_manifest(folder: str | Path) -> dict[str, Any]:
+    """A run folder's manifest: a JSON object with the entries every reader uses.
+
+    Raises :class:`ResultMismatch` with a one-line reason when the folder or its manifest is
+    missing or unreadable, is not JSON, or is not a quadlab manifest.
+    """
+    folder = Path(folder)
+    path = folder / "manifest.json"
+    if not folder.is_dir():
+        raise ResultMismatch(f"run folder {folder} " + ("is a file" if folder.exists() else "does not exist"))
+    if not path.is_file():
+        what = "no manifest.json" if not path.exists() else "a manifest.json that is not a file"
+        raise ResultMismatch(f"{folder} has {what}; it is not a complete quadlab run")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as err:
+        m = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise ResultMismatch(f"{path} cannot be read ({err.strerror})") from None
+    except ValueError as err:  # not JSON, or bytes that are not even text
         raise ResultMismatch(f"{path} is not valid JSON ({err})") from None
+    if not isinstance(m, dict):
+        raise ResultMismatch(f"{path} holds a JSON {_json_type(m)}, not an object; it is not a quadlab manifest")
+    for key in _MANIFEST_OBJECTS:
+        if key not in m:
+            raise ResultMismatch(f"{path} has no {key!r} entry; the manifest was altered")
+        if not isinstance(m[key], dict):
+            raise ResultMismatch(f"{path}: {key!r} is a JSON {_json_type(m[key])}, expected an object; "
+                                 "the manifest was altered")
+    return m
 
 
 def verify_run(folder: str | Path) -> dict[str, Any]:
@@ -118,31 +148,55 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
                              f"has {expected_dim}")
     for name in RUN_FILES:
         path = folder / name
-        if not path.exists():
-            raise ResultMismatch(f"{folder.name}: file {name} is missing")
-        digest = sha256(path)
-        if digest != m.get("files", {}).get(name):
+        if not path.is_file():
+            raise ResultMismatch(f"{folder.name}: file {name} is " + ("not a file" if path.exists() else "missing"))
+        try:
+            digest = sha256(path)
+        except OSError as err:
+            raise ResultMismatch(f"{folder.name}: {name} cannot be read ({err.strerror})") from None
+        if digest != m["files"].get(name):
             raise ResultMismatch(f"{folder.name}: {name} has checksum {digest[:12]}..., the manifest "
-                                 f"records {str(m.get('files', {}).get(name))[:12]}...; the file was altered")
+                                 f"records {str(m['files'].get(name))[:12]}...; the file was altered")
     return m
 
 
-def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None) -> dict[str, Any]:
-    """``done`` (verified), ``partial`` (a checkpoint exists) or ``missing``, with steps and time."""
+def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, *,
+              strict: bool = True) -> dict[str, Any]:
+    """``done`` (verified), ``partial`` (a checkpoint exists) or ``missing``, with steps and time.
+
+    A run folder that does not verify (or a checkpoint that does not read) raises, unless
+    ``strict`` is false: then its state is ``corrupt``, and every row has a ``problem`` entry,
+    the one-line reason or None, so that one bad run does not hide the state of the others.
+    """
     from quadlab.runs.checkpoints import Checkpoints, default_cache_dir
 
     folder = Path(results_dir) / cfg.run_id
-    row = {"run_id": cfg.run_id, "condition": cfg.condition, "seed": cfg.seed, "total_steps": cfg.total_steps}
+    row: dict[str, Any] = {"run_id": cfg.run_id, "condition": cfg.condition, "seed": cfg.seed,
+                           "total_steps": cfg.total_steps}
+    if not strict:
+        row["problem"] = None
+    corrupt = {"state": "corrupt", "steps": 0, "wall_s": 0.0, "checkpoint_steps": 0}
     if folder.exists():
-        m = verify_run(folder)
+        try:
+            m = verify_run(folder)
+        except ResultMismatch as err:
+            if strict:
+                raise
+            return {**row, **corrupt, "problem": str(err)}
         return {**row, "state": "done", "steps": cfg.total_steps, "wall_s": m["timings"].get("train_wall_s"),
                 "checkpoint_steps": cfg.total_steps}
     checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
-    latest, progress = checkpoints.latest(), checkpoints.progress()
-    saved = json.loads((latest / "state.json").read_text())["timesteps"] if latest is not None else 0
-    if progress is not None or latest is not None:
+    try:
+        latest, progress = checkpoints.latest(), checkpoints.progress()
+        saved = json.loads((latest / "state.json").read_text())["timesteps"] if latest is not None else 0
         steps = progress["timesteps"] if progress else saved
         wall = progress["wall_time"] if progress else None
+    except (OSError, ValueError, KeyError, TypeError) as err:  # a checkpoint cut short or altered
+        if strict:
+            raise
+        return {**row, **corrupt, "problem": f"{cfg.run_id}: its checkpoint in {checkpoints.root} does not read "
+                                             f"({type(err).__name__}: {err})"}
+    if progress is not None or latest is not None:
         return {**row, "state": "partial", "steps": steps, "wall_s": wall, "checkpoint_steps": saved}
     return {**row, "state": "missing", "steps": 0, "wall_s": 0.0, "checkpoint_steps": 0}
 
