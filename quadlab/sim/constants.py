@@ -1,5 +1,6 @@
 """Constants of the simulated quadruped, defined once: names and orders of its joints, bodies
-and feet, the physics and control time steps, and gravity.
+and feet, the physics and control time steps, gravity, and the speeds beyond which a state is
+a numerical blow-up rather than motion.
 
 The model file (``assets/planar_quadruped.xml``) must agree with the numbers here; the tests
 check that it does.
@@ -28,3 +29,16 @@ JOINT_KINDS: tuple[str, ...] = tuple(
 #: Feet in gait-diagram order.
 FEET: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 BODY_NAMES: tuple[str, ...] = ("torso",) + tuple(f"{s}{l}_{g}" for s in SIDES for l in LIMBS for g in SEGMENTS)
+
+# Speeds no motion of this body can reach, only a numerical blow-up (the environment then ends
+# the episode as unstable). A joint holds at most its motor's work over the joint's range plus
+# its spring's energy at the far limit: 266 J for the hind thigh (85 N·m x 1.57 rad +
+# 240/2 N·m/rad x 1.05^2), which would spin the smallest inertia a leg joint has (its 0.1 kg·m^2
+# armature) at 73 rad/s. All twelve joints' energy plus a fall from the starting height (2060 J)
+# would move the whole 52 kg body at 8.9 m/s. Measured: trained policies reach 4.7 m/s and
+# 15 rad/s, random ones 2.5 m/s and 47 rad/s (with no joint damping at all), while blow-ups run
+# to thousands. The bounds sit 4x and 3x above the estimates, beyond any real motion.
+#: Largest torso speed (m/s), forward or vertical: also a cheetah's top speed.
+MAX_TORSO_SPEED = 30.0
+#: Largest angular speed (rad/s) of the torso's pitch and of each leg joint.
+MAX_ANGULAR_SPEED = 300.0

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from quadlab.sim.constants import FEET, FRAME_SKIP, JOINT_NAMES
+from quadlab.sim.constants import FEET, FRAME_SKIP, JOINT_NAMES, MAX_ANGULAR_SPEED, MAX_TORSO_SPEED, PHYSICS_DT
 from quadlab.sim.gaits import GaitMap, resolve_gait
 from quadlab.sim.model import build_model, total_mass
 from quadlab.util.validate import finite_number, integer
@@ -75,7 +75,11 @@ class PlanarQuadrupedEnv(gym.Env):
 
     **Episode end**: truncated after ``episode_steps`` control steps (1000, i.e. 50 s);
     no early termination, except ``terminated=True`` with ``info["unstable"] = True`` when the
-    simulation diverges (non-finite state or MuJoCo's bad-acceleration warning).
+    simulation diverges: a non-finite state or MuJoCo's bad-acceleration warning, or a finite
+    but impossible one, a torso faster than :data:`~quadlab.sim.constants.MAX_TORSO_SPEED`
+    (30 m/s) or a pitch or joint rate above :data:`~quadlab.sim.constants.MAX_ANGULAR_SPEED`
+    (300 rad/s). The state is then reset to the model's initial pose (as MuJoCo does for a
+    diverged one), ``x_velocity`` is 0, and the episode must be reset before the next step.
 
     **Info** each step:
 
@@ -95,16 +99,38 @@ class PlanarQuadrupedEnv(gym.Env):
     unstable            True when the step diverged (the episode then terminates)
     ==================  ==============================================================
 
+    **Info at reset**: the keys above that exist before a step, for the starting state:
+    ``x_position``, ``joint_velocity``, ``foot_contact``, ``foot_force`` and ``unstable``
+    (always False).
+
+    **Version History** (the ``-v0`` of ``quadlab/PlanarQuadruped-v0``). The rule: any change to
+    the dynamics (body, model file, integrator settings, gait maps), the observation, the
+    action, the reward or the termination that changes a trajectory for the same seed and
+    actions bumps the version (``-v0`` to ``-v1``); ``tests/test_env_regression.py`` holds such
+    trajectories and fails on one. Additions to ``info`` do not, and neither does refusing
+    arguments that could never be simulated.
+
+    * v0: the paper's "FullCheetahHeavy" planar quadruped (52.04 kg, 12 spring-loaded leg
+      joints; 0.01 s physics steps, 5 per control step), 29 observations, 12 or 6 actions
+      through the gait maps of :mod:`quadlab.sim.gaits`, the reward of paper Eq. 1, truncation
+      after ``episode_steps`` and termination only on divergence. Changes within v0, none of
+      which alters a trajectory of a valid input (the regression test shows it): finite but
+      impossible speeds count as divergence (blow-ups that used to run on); stiffness and
+      damping scales outside the integrator's range, non-finite gait maps and delays above
+      ``MAX_GAIT_DELAY`` are refused; reset returns an info dict; ``metadata["render_fps"]``
+      follows ``dt``.
+
     Args:
         gait: a gait name from :data:`quadlab.sim.gaits.GAITS` or a :class:`~quadlab.sim.gaits.GaitMap`.
         target_speed: target forward speed in m/s (the paper uses 3 and 5).
         energy_weight: weight of the squared-control cost (0.1 in the paper).
         springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"``.
-        stiffness_scale: factor on every leg joint's stiffness.
-        damping_scale: factor on every leg joint's damping.
+        stiffness_scale: factor on every leg joint's stiffness, 0 to 10 (the integrator's range).
+        damping_scale: factor on every leg joint's damping, 0 to 1000.
         joints: per-joint overrides, see :func:`quadlab.sim.model.model_spec`.
         body_masses: body mass overrides in kg, see :func:`quadlab.sim.model.model_spec`.
-        gait_delay: delay in control steps for ``gait="delayed-gallop"`` (default 15).
+        gait_delay: delay in control steps for ``gait="delayed-gallop"`` (default 15, at most
+            :data:`~quadlab.sim.gaits.MAX_GAIT_DELAY`).
         frame_skip: physics steps of 0.01 s per control step (5, so dt = 0.05 s).
         episode_steps: control steps per episode (1000). (Named so that it does not clash
             with ``gym.make``'s own ``max_episode_steps``, which adds a TimeLimit wrapper.)
@@ -115,7 +141,8 @@ class PlanarQuadrupedEnv(gym.Env):
         fast_render: keep shadows and multisampling off (fast on software renderers).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    # The class's rate is the default dt's; each instance sets its own from its dt.
+    metadata = {"render_modes": ["rgb_array"], "render_fps": round(1.0 / (PHYSICS_DT * FRAME_SKIP))}
 
     def __init__(
         self,
@@ -157,6 +184,9 @@ class PlanarQuadrupedEnv(gym.Env):
         self.dt = self.model.opt.timestep * self.frame_skip
         self._dt_check = self.dt - 0.5 * self.model.opt.timestep
         self._inv_dt = 1.0 / self.dt
+        self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}  # as Gymnasium's MuJoCo envs
+        # |qvel| bounds: torso x and z (m/s), then pitch and the 12 joints (rad/s).
+        self._speed_limit = np.array([MAX_TORSO_SPEED] * 2 + [MAX_ANGULAR_SPEED] * (self.model.nv - 2))
         self.mass = total_mass(self.model)
         self.gear = self.model.actuator_gear[:, 0].copy()
         if camera not in [self.model.camera(i).name for i in range(self.model.ncam)]:
@@ -188,7 +218,15 @@ class PlanarQuadrupedEnv(gym.Env):
         self._steps = 0
         self._diverged = False
         self._warnings_at_reset = self._bad_state_warnings()
-        return self._observation(), {}
+        touch = self.data.sensordata[self._touch]
+        info = {
+            "x_position": float(self.data.qpos[0]),
+            "joint_velocity": self.data.qvel[3:].copy(),
+            "foot_contact": touch > 0.0,
+            "foot_force": touch.copy(),
+            "unstable": False,
+        }
+        return self._observation(), info
 
     def step(self, action):
         if self._diverged:
@@ -212,6 +250,12 @@ class PlanarQuadrupedEnv(gym.Env):
         unstable = data.time < t_before + self._dt_check
         if self._steps == 1 and not unstable:
             unstable = self._bad_state_warnings() != self._warnings_at_reset
+        if not unstable and (np.abs(data.qvel) > self._speed_limit).any():
+            # Finite but impossible: a blow-up MuJoCo has not caught (yet). Reset the state as
+            # MuJoCo does for a diverged one, so that the last observation is an ordinary one.
+            mujoco.mj_resetData(model, data)
+            mujoco.mj_forward(model, data)
+            unstable = True
         x_after = qpos[0]
         velocity = 0.0 if unstable else (x_after - x_before) * self._inv_dt
         energy_index = float(u @ u)

@@ -32,6 +32,9 @@ import numpy as np
 
 N_MOTORS = 12
 HALF = 6
+#: Longest delay in control steps: the default episode (1000 steps, 50 s). A longer one never
+#: drives the right legs within such an episode, and its delay line only costs memory.
+MAX_GAIT_DELAY = 1000
 
 
 @dataclass(frozen=True)
@@ -43,7 +46,10 @@ class GaitMap:
         now: ``(12, action_dim)`` matrix applied to the current action.
         delayed: ``(12, action_dim)`` matrix applied to the action ``delay`` steps ago, or
             ``None``.
-        delay: delay in control steps (a non-negative integer; ignored without ``delayed``).
+        delay: delay in control steps (an integer from 0 to :data:`MAX_GAIT_DELAY`; ignored
+            without ``delayed``).
+
+    Both matrices must be finite.
     """
 
     name: str
@@ -57,13 +63,17 @@ class GaitMap:
         now = np.asarray(self.now, dtype=np.float64)
         if now.ndim != 2 or now.shape[0] != N_MOTORS or now.shape[1] < 1:
             raise ValueError(f"GaitMap.now must have shape (12, action_dim), got {now.shape}")
+        _check_finite("now", now)
         object.__setattr__(self, "now", now)
-        if not isinstance(self.delay, (int, np.integer)) or isinstance(self.delay, bool) or self.delay < 0:
-            raise ValueError(f"delay must be a non-negative integer number of control steps, got {self.delay!r}")
+        if (not isinstance(self.delay, (int, np.integer)) or isinstance(self.delay, bool)
+                or not 0 <= self.delay <= MAX_GAIT_DELAY):
+            raise ValueError(f"delay must be an integer number of control steps >= 0 and <= {MAX_GAIT_DELAY}, "
+                             f"got {self.delay!r}")
         if self.delayed is not None:
             delayed = np.asarray(self.delayed, dtype=np.float64)
             if delayed.shape != now.shape:
                 raise ValueError(f"GaitMap.delayed must have shape {now.shape}, got {delayed.shape}")
+            _check_finite("delayed", delayed)
             object.__setattr__(self, "delayed", delayed)
             object.__setattr__(self, "_has_delay", True)
         # A map whose rows have absolute sums <= 1 keeps controls in [-1, 1] for actions in
@@ -80,6 +90,14 @@ class GaitMap:
     def mapper(self) -> GaitMapper:
         """A stateful applier for one episode (holds the delay line)."""
         return GaitMapper(self)
+
+
+def _check_finite(name: str, matrix: np.ndarray) -> None:
+    bad = np.argwhere(~np.isfinite(matrix))
+    if len(bad):
+        row, col = (int(i) for i in bad[0])
+        raise ValueError(f"GaitMap.{name} must contain finite numbers, got {float(matrix[row, col])!r} "
+                         f"at [{row}, {col}]")
 
 
 class GaitMapper:

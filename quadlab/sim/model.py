@@ -24,8 +24,9 @@ from quadlab.sim.constants import BODY_NAMES, FEET, JOINT_KINDS, JOINT_NAMES, LI
 from quadlab.util.validate import finite_number
 
 __all__ = [
-    "BODY_NAMES", "FEET", "JOINT_KINDS", "JOINT_NAMES", "JOINT_PROPERTIES", "LIMBS", "SEGMENTS", "SIDES",
-    "SPRING_CONDITIONS", "build_model", "joint_table", "model_spec", "total_mass",
+    "BODY_NAMES", "FEET", "JOINT_KINDS", "JOINT_NAMES", "JOINT_PROPERTIES", "LIMBS", "MAX_DAMPING_SCALE",
+    "MAX_STIFFNESS_SCALE", "SEGMENTS", "SIDES", "SPRING_CONDITIONS", "build_model", "joint_table", "model_spec",
+    "total_mass",
 ]
 
 MODEL_FILE = "planar_quadruped.xml"
@@ -42,6 +43,18 @@ SPRING_CONDITIONS: dict[str, dict[str, float]] = {
             "fore_thigh": 3.5, "fore_shin": 2.0, "fore_foot": 0.5},
 }
 JOINT_PROPERTIES = ("stiffness", "damping", "armature")
+
+# The scales the 0.01 s integrator handles, measured with random and zero policies (gaits none
+# and gallop, 1000 steps, torso and joint speeds against scale 1's 1.6 m/s and 15 rad/s).
+# Stiffness is explicit in the integrator: it blows up from 38 (the foot spring's omega x dt
+# passes 2 at 36); 10 keeps six steps per period of the fastest spring. Damping is implicit and
+# never trips MuJoCo's checks, but from 5000 the locked legs make the torso pitch and bounce
+# ever faster (pitch rate 2.9 rad/s at 3000, 9.5 at 1e4, 94 at 1e5; 2e4 m/s at 1e6); up to
+# 3000 all is as at 100, so 1000 leaves a margin of three.
+#: Largest ``stiffness_scale`` accepted.
+MAX_STIFFNESS_SCALE = 10.0
+#: Largest ``damping_scale`` accepted.
+MAX_DAMPING_SCALE = 1000.0
 
 
 def _kind_of(joint: str) -> str:
@@ -73,8 +86,10 @@ def model_spec(
     Args:
         springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"`` (the damping
             sets of the authors' released models; see :data:`SPRING_CONDITIONS`).
-        stiffness_scale: factor on every leg joint's stiffness, applied after ``springs``.
-        damping_scale: factor on every leg joint's damping, applied after ``springs``.
+        stiffness_scale: factor on every leg joint's stiffness, applied after ``springs``;
+            in ``[0, MAX_STIFFNESS_SCALE]`` (10), where the integrator is stable.
+        damping_scale: factor on every leg joint's damping, applied after ``springs``; in
+            ``[0, MAX_DAMPING_SCALE]`` (1000), where the motion stays physical.
         joints: per-joint values that replace the above, keyed by a joint name
             (``"lh_thigh"``), a joint kind for both sides (``"hind_thigh"``) or ``"all"``;
             each value maps ``"stiffness"``, ``"damping"`` or ``"armature"`` to a number.
@@ -83,8 +98,8 @@ def model_spec(
     """
     if springs not in SPRING_CONDITIONS:
         raise ValueError(f"unknown spring condition {springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")
-    stiffness_scale = finite_number("stiffness_scale", stiffness_scale, minimum=0)
-    damping_scale = finite_number("damping_scale", damping_scale, minimum=0)
+    stiffness_scale = _scale("stiffness_scale", stiffness_scale, MAX_STIFFNESS_SCALE)
+    damping_scale = _scale("damping_scale", damping_scale, MAX_DAMPING_SCALE)
     xml = resources.files("quadlab.sim.assets").joinpath(MODEL_FILE).read_text()
     spec = mujoco.MjSpec.from_string(xml)
 
@@ -113,6 +128,13 @@ def model_spec(
         for g in geoms:
             g.mass = g.mass * mass / total
     return spec
+
+
+def _scale(name: str, value: Any, maximum: float) -> float:
+    number = finite_number(name, value, minimum=0)
+    if number > maximum:  # the shared wording, now with the upper bound
+        finite_number(name, value, minimum=0, maximum=maximum)
+    return number
 
 
 def _poly(value: float) -> np.ndarray:
