@@ -168,7 +168,7 @@ def test_bootstrap_ci_is_reproducible_and_handles_edge_cases():
     no_axis = A.bootstrap_ci(v, statistic=lambda x: float(np.median(x)), n_boot=500)
     assert med[0] == no_axis[0] == 4.5
     for bad in (95, 1, 0):  # a level must lie strictly inside (0, 1)
-        with pytest.raises(ValueError, match=r"^level must be a finite number > 0 < 1, got "):
+        with pytest.raises(ValueError, match=r"^level must be a finite number > 0 and < 1, got "):
             A.bootstrap_ci(v, level=bad)
     with pytest.raises(ValueError, match="n_boot"):
         A.bootstrap_ci(v, n_boot=0)

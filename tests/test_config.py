@@ -16,16 +16,20 @@ from quadlab.sim.constants import BODY_NAMES
 
 REPO = Path(__file__).resolve().parent.parent
 SHIPPED = sorted(p for p in (REPO / "results").iterdir() if (p / "manifest.json").is_file())
-FLOAT_FIELDS = ("target_speed", "stiffness_scale", "damping_scale", "energy_weight", "learning_rate", "gamma", "tau")
+FLOAT_FIELDS = ("target_speed", "stiffness_scale", "damping_scale", "energy_weight", "learning_rate", "gamma", "tau",
+                "ppo_gae_lambda", "ppo_clip_range", "ppo_ent_coef", "ppo_log_std_init")
 INT_FIELDS = ("episode_steps", "seed", "total_steps", "eval_every", "eval_episodes", "checkpoint_every",
-              "batch_size", "buffer_size", "learning_starts", "gradient_steps")
+              "batch_size", "buffer_size", "learning_starts", "gradient_steps",
+              "ppo_n_envs", "ppo_n_steps", "ppo_batch_size", "ppo_epochs")
 
 
 # -- the shipped runs keep their ids ------------------------------------------------------
 
 
 def test_the_shipped_runs_are_all_there():
-    assert len(SHIPPED) == 21
+    # The paper's 21 SAC runs (their manifests predate the algo field, which defaults to SAC).
+    sac = [p for p in SHIPPED if json.loads((p / "manifest.json").read_text())["config"].get("algo", "sac") == "sac"]
+    assert len(sac) == 21
 
 
 @pytest.mark.parametrize("folder", SHIPPED, ids=[p.name for p in SHIPPED])
@@ -33,7 +37,8 @@ def test_shipped_run_ids_are_unchanged(folder):
     config = json.loads((folder / "manifest.json").read_text())["config"]
     cfg = RunConfig.from_dict(config)
     assert cfg.run_id == folder.name
-    assert cfg.to_dict() == config, "the shipped manifest round-trips exactly"
+    # Settings added since (the learner, PPO's) take their defaults; the rest round-trip exactly.
+    assert {k: v for k, v in cfg.to_dict().items() if k in config} == config
 
 
 # -- canonical values: one run, one id -----------------------------------------------------
@@ -119,7 +124,7 @@ def test_booleans_are_refused_in_masses_hidden_and_gait_delay():
 
 
 def test_stiffness_scale_true_is_not_the_default_run():
-    with pytest.raises(ValueError, match=r"^stiffness_scale must be a finite number >= 0, got True$"):
+    with pytest.raises(ValueError, match=r"^stiffness_scale must be a finite number >= 0 and <= 10, got True$"):
         RunConfig(stiffness_scale=True)
 
 
@@ -129,17 +134,19 @@ def test_stiffness_scale_true_is_not_the_default_run():
 @pytest.mark.parametrize("settings, message", [
     ({"target_speed": -1.0}, "target_speed must be a finite number >= 0, got -1.0"),
     ({"target_speed": math.inf}, "target_speed must be a finite number >= 0, got inf"),
-    ({"stiffness_scale": -0.5}, "stiffness_scale must be a finite number >= 0, got -0.5"),
-    ({"damping_scale": math.nan}, "damping_scale must be a finite number >= 0, got nan"),
-    ({"damping_scale": "soft"}, "damping_scale must be a finite number >= 0, got 'soft'"),
+    ({"stiffness_scale": -0.5}, "stiffness_scale must be a finite number >= 0 and <= 10, got -0.5"),
+    ({"stiffness_scale": 38}, "stiffness_scale must be a finite number >= 0 and <= 10, got 38"),
+    ({"damping_scale": 1e6}, "damping_scale must be a finite number >= 0 and <= 1000, got 1000000.0"),
+    ({"damping_scale": math.nan}, "damping_scale must be a finite number >= 0 and <= 1000, got nan"),
+    ({"damping_scale": "soft"}, "damping_scale must be a finite number >= 0 and <= 1000, got 'soft'"),
     ({"energy_weight": -0.1}, "energy_weight must be a finite number >= 0, got -0.1"),
     ({"energy_weight": None}, "energy_weight must be a finite number >= 0, got None"),
     ({"learning_rate": 0.0}, "learning_rate must be a finite number > 0, got 0.0"),
     ({"learning_rate": math.inf}, "learning_rate must be a finite number > 0, got inf"),
-    ({"gamma": 0.0}, "gamma must be a finite number > 0 <= 1, got 0.0"),
-    ({"gamma": 1.01}, "gamma must be a finite number > 0 <= 1, got 1.01"),
-    ({"tau": 0}, "tau must be a finite number > 0 <= 1, got 0"),
-    ({"tau": 1.5}, "tau must be a finite number > 0 <= 1, got 1.5"),
+    ({"gamma": 0.0}, "gamma must be a finite number > 0 and <= 1, got 0.0"),
+    ({"gamma": 1.01}, "gamma must be a finite number > 0 and <= 1, got 1.01"),
+    ({"tau": 0}, "tau must be a finite number > 0 and <= 1, got 0"),
+    ({"tau": 1.5}, "tau must be a finite number > 0 and <= 1, got 1.5"),
     ({"hidden": ()}, "hidden must be a non-empty list of positive integers, got ()"),
     ({"hidden": (256, 0)}, "hidden must be a non-empty list of positive integers, got (256, 0)"),
     ({"hidden": (64.0, 64)}, "hidden must be a non-empty list of positive integers, got (64.0, 64)"),
@@ -220,7 +227,7 @@ def test_every_field_has_a_check():
     # A new field outside these tables would be neither checked nor stored canonically.
     from quadlab.runs.config import FLOAT_RANGES, INT_MINIMA
 
-    special = {"gait", "springs", "body_masses", "gait_delay", "hidden", "ent_coef"}
+    special = {"gait", "springs", "body_masses", "gait_delay", "hidden", "ent_coef", "algo", "ppo_hidden"}
     fields = {f.name for f in dataclasses.fields(RunConfig)}
     assert fields == set(FLOAT_RANGES) | set(INT_MINIMA) | special
     assert set(FLOAT_RANGES) == set(FLOAT_FIELDS) and set(INT_MINIMA) == set(INT_FIELDS)

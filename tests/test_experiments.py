@@ -114,7 +114,7 @@ def test_conditions_must_be_a_list_of_mappings(tmp_path, conditions, message):
 def test_unknown_settings_are_named_with_their_key(tmp_path, text, key):
     path = _write(tmp_path, text)
     message = _error(path)
-    assert message.startswith(f"{path}: {key}: unknown run setting 'colour'; allowed: ['batch_size', "), message
+    assert message.startswith(f"{path}: {key}: unknown run setting 'colour'; allowed: ['algo', 'batch_size', "), message
 
 
 @pytest.mark.parametrize("text, key", [
@@ -137,7 +137,7 @@ def test_a_bad_value_names_the_file_and_the_run(tmp_path):
     assert "unknown gait 'canter'" in _error(path)
     path = _write(tmp_path, "conditions: [{gait: gallop, gamma: 2}]\n")
     message = _error(path)
-    assert "gamma must be a finite number > 0 <= 1, got 2" in message and "{'gait': 'gallop', 'gamma': 2}" in message
+    assert "gamma must be a finite number > 0 and <= 1, got 2" in message and "{'gait': 'gallop', 'gamma': 2}" in message
 
 
 def test_name_must_be_text(tmp_path):

@@ -17,8 +17,8 @@ def test_finite_number_accepts_numbers_and_returns_float(value):
 @pytest.mark.parametrize("value, kwargs, allowed", [
     (-1, {"minimum": 0}, "a finite number >= 0"),
     (0, {"above": 0}, "a finite number > 0"),
-    (1.5, {"above": 0, "maximum": 1}, "a finite number > 0 <= 1"),
-    (1, {"above": 0, "below": 1}, "a finite number > 0 < 1"),
+    (1.5, {"above": 0, "maximum": 1}, "a finite number > 0 and <= 1"),
+    (1, {"above": 0, "below": 1}, "a finite number > 0 and < 1"),
     (math.nan, {}, "a finite number"),
     (math.inf, {"minimum": 0}, "a finite number >= 0"),
     ("fast", {}, "a finite number"),

@@ -129,7 +129,9 @@ class ExperimentResults:
         ``quadlab status`` prints it (:func:`quadlab.runs.results.run_state`)."""
         from quadlab.runs.results import run_state
 
-        rows = [run_state(c, self.results_dir, Path(cache_dir) if cache_dir else None) for c in self.configs]
+        # strict=False: one corrupt run is a row of its own, not an error that hides the others
+        rows = [run_state(c, self.results_dir, Path(cache_dir) if cache_dir else None, strict=False)
+                for c in self.configs]
         return pd.DataFrame(rows).drop(columns=["run_id"])
 
     def status_grid(self, cache_dir: str | Path | None = None) -> pd.DataFrame:

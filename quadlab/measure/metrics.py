@@ -108,6 +108,7 @@ def evaluate(policy: Any, env, episodes: int = 3, seed: int = 0,
     ``policy`` is anything with SB3's ``predict`` or a plain callable ``obs -> action``.
     """
     integer("episodes", episodes)
+    integer("seed", seed, minimum=0)
     rows, rollouts = [], []
     for k in range(episodes):
         r, _ = run_episode(policy, env, seed=seed + k)

@@ -21,8 +21,8 @@ import numpy as np
 
 from quadlab.sim.constants import BODY_NAMES
 from quadlab.sim.env import PlanarQuadrupedEnv
-from quadlab.sim.gaits import GAITS
-from quadlab.sim.model import SPRING_CONDITIONS
+from quadlab.sim.gaits import GAITS, MAX_GAIT_DELAY
+from quadlab.sim.model import MAX_DAMPING_SCALE, MAX_STIFFNESS_SCALE, SPRING_CONDITIONS
 from quadlab.util.quick import is_quick
 from quadlab.util.validate import finite_number, integer
 
@@ -33,16 +33,31 @@ HISTORY_COLUMNS = ("timesteps", "wall_time", "episode", "eval_seed") + HISTORY_M
 #: Evaluation episodes use their own seeds, the same at every evaluation of a run.
 EVAL_SEED_OFFSET = 1_000_000
 
+#: The learners: SAC (the paper's, :mod:`quadlab.runs.sac`) and PPO (the fast one,
+#: :mod:`quadlab.runs.ppo`).
+ALGOS: tuple[str, ...] = ("sac", "ppo")
+#: Budgets that depend on the learner, used where a field is left at None. PPO makes about
+#: 50x more environment steps per second than SAC here, so it gets more steps and sparser
+#: evaluations and checkpoints (an evaluation costs 3 x 1000 steps whatever the learner).
+BUDGET_DEFAULTS: dict[str, dict[str, int]] = {
+    "sac": {"total_steps": 400_000, "eval_every": 1000, "checkpoint_every": 20_000},
+    "ppo": {"total_steps": 2_000_000, "eval_every": 20_000, "checkpoint_every": 200_000},
+}
 #: The float fields and their allowed ranges (the bounds of :func:`finite_number`).
 FLOAT_RANGES: dict[str, dict[str, float]] = {
-    "target_speed": {"minimum": 0}, "stiffness_scale": {"minimum": 0}, "damping_scale": {"minimum": 0},
+    # the scales' upper bounds: where the integrator stays stable (measured, see quadlab.sim.model)
+    "target_speed": {"minimum": 0}, "stiffness_scale": {"minimum": 0, "maximum": MAX_STIFFNESS_SCALE},
+    "damping_scale": {"minimum": 0, "maximum": MAX_DAMPING_SCALE},
     "energy_weight": {"minimum": 0}, "learning_rate": {"above": 0},
     "gamma": {"above": 0, "maximum": 1}, "tau": {"above": 0, "maximum": 1},
+    "ppo_gae_lambda": {"minimum": 0, "maximum": 1}, "ppo_clip_range": {"above": 0},
+    "ppo_ent_coef": {"minimum": 0}, "ppo_log_std_init": {"minimum": -20, "maximum": 2},
 }
 #: The integer fields and their smallest allowed value.
 INT_MINIMA: dict[str, int] = {
     "episode_steps": 1, "seed": 0, "total_steps": 1, "eval_every": 1, "eval_episodes": 1, "checkpoint_every": 1,
     "batch_size": 1, "buffer_size": 1, "learning_starts": 0, "gradient_steps": 1,
+    "ppo_n_envs": 1, "ppo_n_steps": 2, "ppo_batch_size": 2, "ppo_epochs": 1,
 }
 _ENT_COEF_ALLOWED = "'auto', 'auto_<initial value > 0>' or a finite number > 0"
 
@@ -72,15 +87,19 @@ class RunConfig:
     """Control steps per episode."""
     seed: int = 0
     """Seed of the learner and the training environment (>= 0)."""
-    # -- budget --
-    total_steps: int = 400_000
-    """Environment steps of training."""
-    eval_every: int = 1000
-    """Steps between evaluations (one "epoch"; at most ``total_steps``)."""
+    # -- learner and budget --
+    algo: str = "sac"
+    """The learner, one of :data:`ALGOS`: ``"sac"`` (the paper's) or ``"ppo"`` (fast)."""
+    total_steps: int = None  # type: ignore[assignment]  # None: the learner's default
+    """Environment steps of training (None: 400k for SAC, 2M for PPO, see :data:`BUDGET_DEFAULTS`)."""
+    eval_every: int = None  # type: ignore[assignment]
+    """Steps between evaluations (one "epoch"; at most ``total_steps``; None: 1000 for SAC,
+    20k for PPO, which evaluates at the first rollout boundary at or after each multiple)."""
     eval_episodes: int = 3
     """Deterministic episodes per evaluation."""
-    checkpoint_every: int = 20_000
-    """Steps between checkpoints (beyond ``total_steps``: none before the end)."""
+    checkpoint_every: int = None  # type: ignore[assignment]
+    """Steps between checkpoints (beyond ``total_steps``: none before the end; None: 20k for
+    SAC, 200k for PPO)."""
     # -- SAC --
     learning_rate: float = 3e-4
     """Adam step size of the actor, the critics and the entropy coefficient (> 0)."""
@@ -101,6 +120,25 @@ class RunConfig:
     ent_coef: str | float = "auto"
     """Entropy coefficient: ``"auto"`` (tuned, starting at 1), ``"auto_0.1"`` (tuned, starting
     at 0.1) or a fixed number > 0, as Stable-Baselines3 accepts."""
+    # -- PPO (used when algo == "ppo"; learning_rate and gamma are shared with SAC) --
+    ppo_n_envs: int = 16
+    """Environments stepped together in one process (one ``DummyVecEnv``)."""
+    ppo_n_steps: int = 256
+    """Steps per environment per rollout (a rollout is ``ppo_n_envs x ppo_n_steps`` steps)."""
+    ppo_batch_size: int = 512
+    """Transitions per minibatch."""
+    ppo_epochs: int = 10
+    """Passes over each rollout."""
+    ppo_gae_lambda: float = 0.95
+    """GAE's lambda, in [0, 1]."""
+    ppo_clip_range: float = 0.2
+    """Clip range of the probability ratio (> 0)."""
+    ppo_ent_coef: float = 0.0
+    """Entropy bonus (>= 0)."""
+    ppo_log_std_init: float = -1.0
+    """Initial log standard deviation of the Gaussian policy (an exploration scale of 0.37)."""
+    ppo_hidden: tuple[int, ...] = (128, 128)
+    """Hidden layer widths of the policy and of the value network."""
 
     def __post_init__(self) -> None:
         # A frozen dataclass: the canonical values are written with object.__setattr__.
@@ -108,24 +146,36 @@ class RunConfig:
             raise ValueError(f"unknown gait {self.gait!r}; allowed: {list(GAITS)}")
         if not isinstance(self.springs, str) or self.springs not in SPRING_CONDITIONS:
             raise ValueError(f"unknown spring condition {self.springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")
-        clean: dict[str, Any] = {"gait": str(self.gait), "springs": str(self.springs)}
+        if not isinstance(self.algo, str) or self.algo not in ALGOS:
+            raise ValueError(f"unknown algo {self.algo!r}; allowed: {list(ALGOS)}")
+        clean: dict[str, Any] = {"gait": str(self.gait), "springs": str(self.springs), "algo": str(self.algo)}
+        for name, default in BUDGET_DEFAULTS[self.algo].items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, default)
         for name, bounds in FLOAT_RANGES.items():
             clean[name] = finite_number(name, getattr(self, name), **bounds) + 0.0  # + 0.0: -0.0 is 0.0
         for name, minimum in INT_MINIMA.items():
             clean[name] = integer(name, getattr(self, name), minimum=minimum)
         clean["body_masses"] = _body_masses(self.body_masses)
         clean["hidden"] = _hidden(self.hidden)
+        clean["ppo_hidden"] = _hidden(self.ppo_hidden, "ppo_hidden")
         clean["ent_coef"] = _ent_coef(self.ent_coef)
         if self.gait_delay is not None:
             if self.gait != "delayed-gallop":
                 raise ValueError(f"gait_delay is only used by gait 'delayed-gallop', "
                                  f"got gait_delay={self.gait_delay!r} with gait {self.gait!r}")
             clean["gait_delay"] = integer("gait_delay", self.gait_delay, minimum=0)
+            if clean["gait_delay"] > MAX_GAIT_DELAY:
+                raise ValueError(f"gait_delay must be an integer >= 0 and <= {MAX_GAIT_DELAY}, got {self.gait_delay!r}")
         # Settings that only make sense together: an evaluation before the end (else the run
         # has no learning curve), and a buffer that holds a batch.
         if clean["eval_every"] > clean["total_steps"]:
             raise ValueError(f"eval_every must be at most total_steps ({clean['total_steps']}), "
                              f"got {clean['eval_every']}")
+        rollout = clean["ppo_n_envs"] * clean["ppo_n_steps"]
+        if clean["ppo_batch_size"] > rollout:
+            raise ValueError(f"ppo_batch_size must be at most ppo_n_envs x ppo_n_steps ({rollout}), "
+                             f"got {clean['ppo_batch_size']}")
         if clean["buffer_size"] < clean["batch_size"]:
             raise ValueError(f"buffer_size must be at least batch_size ({clean['batch_size']}), "
                              f"got {clean['buffer_size']}")
@@ -138,6 +188,7 @@ class RunConfig:
         d = dataclasses.asdict(self)
         d["body_masses"] = dict(self.body_masses)
         d["hidden"] = list(self.hidden)
+        d["ppo_hidden"] = list(self.ppo_hidden)
         return d
 
     @classmethod
@@ -171,7 +222,8 @@ class RunConfig:
         base = _DEFAULTS.to_dict()
         changed = {k: v for k, v in self.to_dict().items() if v != base[k]}
         digest = hashlib.sha256(json.dumps(changed, sort_keys=True).encode()).hexdigest()[:8]
-        return f"{self.condition}-s{self.seed}-{digest}"
+        learner = "" if self.algo == "sac" else f"{self.algo}-"  # SAC's ids are the shipped ones
+        return f"{learner}{self.condition}-s{self.seed}-{digest}"
 
     def env_kwargs(self) -> dict[str, Any]:
         return {
@@ -183,6 +235,11 @@ class RunConfig:
 
     def quick(self) -> RunConfig:
         """The same run with budgets shrunk to seconds (for tests, CI and notebooks)."""
+        if self.algo == "ppo":  # four rollouts of 4 x 64 steps
+            return dataclasses.replace(
+                self, total_steps=1024, eval_every=256, eval_episodes=1, episode_steps=100,
+                checkpoint_every=512, ppo_n_envs=4, ppo_n_steps=64, ppo_batch_size=64, ppo_hidden=(32, 32),
+            )
         return dataclasses.replace(
             self, total_steps=600, eval_every=200, eval_episodes=1, episode_steps=100,
             checkpoint_every=200, batch_size=32, buffer_size=10_000, learning_starts=100,
@@ -207,15 +264,15 @@ def _body_masses(value: Any) -> tuple[tuple[str, float], ...]:
     return tuple(sorted((str(name), finite_number(f"body_masses[{name!r}]", mass, above=0)) for name, mass in pairs))
 
 
-def _hidden(value: Any) -> tuple[int, ...]:
+def _hidden(value: Any, name: str = "hidden") -> tuple[int, ...]:
     """Layer widths as a tuple of ints (a list, a tuple or a 1-D array of positive integers)."""
     items = value.tolist() if isinstance(value, np.ndarray) else value
     if isinstance(items, (list, tuple)) and items:
         try:
-            return tuple(integer("hidden", width) for width in items)
+            return tuple(integer(name, width) for width in items)
         except ValueError:
             pass  # reported below with the whole value
-    raise ValueError(f"hidden must be a non-empty list of positive integers, got {value!r}")
+    raise ValueError(f"{name} must be a non-empty list of positive integers, got {value!r}")
 
 
 def _ent_coef(value: Any) -> str | float:

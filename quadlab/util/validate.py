@@ -18,7 +18,8 @@ def finite_number(name: str, value: Any, minimum: float | None = None, *, above:
     ``<= maximum`` and ``< below`` (each bound only when given). Booleans are refused:
     ``True`` is not a speed."""
     bounds = ((">=", minimum), (">", above), ("<=", maximum), ("<", below))
-    allowed = "a finite number" + "".join(f" {op} {bound:g}" for op, bound in bounds if bound is not None)
+    allowed = "a finite number " + " and ".join(f"{op} {bound:g}" for op, bound in bounds if bound is not None)
+    allowed = allowed.rstrip()
     if isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
     try:
