@@ -30,10 +30,18 @@ class Checkpoints:
     generators' states (``resume.json``, ``resume.npz``), taken between two environment
     steps, so that a resumed run continues exactly as the uninterrupted run would have.
     Older checkpoints without them resume from a fresh episode instead.
+
+    Only one process may write a run's checkpoints: :func:`~quadlab.runs.training.train_run`
+    holds the lock :attr:`lock_path` while it trains.
     """
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
+
+    @property
+    def lock_path(self) -> Path:
+        """The run's lock file, beside its checkpoint folder (which :meth:`clear` removes)."""
+        return self.root.with_name(f".{self.root.name}.lock")
 
     def latest(self) -> Path | None:
         pointer = self.root / "latest.json"

@@ -7,11 +7,19 @@ on a separate environment, checkpoints every ``checkpoint_every`` steps into a c
 outside git (:mod:`quadlab.runs.checkpoints`), resumes from the latest checkpoint after a
 crash, and finally writes the run's result folder (:mod:`quadlab.runs.results`) under a
 temporary name that is renamed when complete.
+
+Two processes never train one run at once: while a run trains, its process holds two locks,
+``<results>/.<run_id>.lock`` (the result folder and its temporary ``.<run_id>.tmp-<pid>``) and
+``<cache>/checkpoints/.<run_id>.lock`` (its checkpoints), so sweeps that share either folder
+meet safely; a run whose lock is taken raises :class:`RunBusy` instead of training.
 """
 
 from __future__ import annotations
 
+import glob
+import shutil
 import time
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +33,7 @@ from quadlab.runs.config import EVAL_SEED_OFFSET, HISTORY_METRICS, RunConfig, ma
 from quadlab.runs.provenance import git_commit, timestamp
 from quadlab.runs.sac import make_sac
 from quadlab.sim.env import PlanarQuadrupedEnv
+from quadlab.util.io import LockHeld, exclusive_lock, writable_folder
 
 
 def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timesteps: int,
@@ -81,21 +90,63 @@ def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints,
     return EvaluateAndCheckpoint()
 
 
+class RunBusy(ValueError):
+    """Another process is training this run: it holds the run's lock."""
+
+
+def run_lock_path(results_dir: Path, run_id: str) -> Path:
+    """The lock held while ``run_id`` is trained into ``results_dir`` (removed on release)."""
+    return Path(results_dir) / f".{run_id}.lock"
+
+
+def remove_temporaries(results_dir: Path, run_id: str) -> None:
+    """Remove the run's half-assembled result folders (``.<run_id>.tmp-<pid>``); only for the
+    holder of the run's lock, as no other process may be writing them then."""
+    for tmp in Path(results_dir).glob(f".{glob.escape(run_id)}.tmp-*"):
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | None = None,
               progress: bool = True, position: int = 0) -> dict[str, Any]:
     """Train ``cfg`` (or resume it) and write its result folder ``results_dir/<run_id>``.
 
     Returns the run's manifest. A run whose folder is already complete and verified is not
-    trained again.
+    trained again. Raises ``ValueError`` before training if the results or cache folder is not
+    writable, and :class:`RunBusy` if another process is training the run.
     """
-    import torch
+    return train_or_verify(cfg, results_dir, cache_dir, progress, position)[0]
 
+
+def train_or_verify(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | None = None,
+                    progress: bool = True, position: int = 0) -> tuple[dict[str, Any], bool]:
+    """:func:`train_run`, and whether this call trained the run (``False``: it was complete)."""
     results_dir = Path(results_dir)
     final = results_dir / cfg.run_id
     if final.exists():
-        return results.verify_run(final)
+        return results.verify_run(final), False
+    writable_folder(results_dir, "results")
+    cache = writable_folder(cache_dir or default_cache_dir(), "cache")
+    checkpoints = Checkpoints(cache / "checkpoints" / cfg.run_id)
+    with ExitStack() as held:
+        for lock in (run_lock_path(results_dir, cfg.run_id), checkpoints.lock_path):
+            try:
+                held.enter_context(exclusive_lock(lock))
+            except LockHeld as err:
+                raise RunBusy(f"run {cfg.run_id} is being trained by another process ({err})") from None
+        if final.exists():  # finished by the process that held the lock before us
+            return results.verify_run(final), False
+        remove_temporaries(results_dir, cfg.run_id)  # left by a killed process
+        try:
+            return _train_claimed(cfg, final, checkpoints, progress, position), True
+        finally:
+            remove_temporaries(results_dir, cfg.run_id)  # a failed write leaves no half folder
 
-    checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
+
+def _train_claimed(cfg: RunConfig, final: Path, checkpoints: Checkpoints, progress: bool,
+                   position: int) -> dict[str, Any]:
+    """Train (or resume) and write the run; the caller holds the run's locks."""
+    import torch
+
     env, eval_env = make_env(cfg), make_env(cfg)
     latest = checkpoints.latest()
     if latest is not None:
