@@ -110,9 +110,13 @@ clean:
 # ---------------------------------------------------------------- benchmarks
 # Kept in the repository; targets in quadlab/bench.py (env step <= 1.3x raw MuJoCo;
 # the sweep pool >= 1.6x one SB3 process on 2 cores).
-.PHONY: bench-env bench-train
+.PHONY: bench-env bench-train bench-learn
 bench-env: $(STAMP)
 	$(PY) -m quadlab.bench env
 
 bench-train: $(STAMP)
 	$(PY) -m quadlab.bench train
+
+# SAC and PPO side by side, one process each, 5 minutes of wall time each (gallop, speed 3).
+bench-learn: $(STAMP)
+	$(PY) -m quadlab.bench learn --seconds 300

@@ -1,4 +1,4 @@
-"""Benchmarks the repository keeps: ``python -m quadlab.bench env`` and ``... train``.
+"""Benchmarks the repository keeps: ``python -m quadlab.bench env``, ``... train`` and ``... learn``.
 
 ``env``: raw ``mujoco.mj_step`` of the same model (``frame_skip`` physics steps per control
 step) against our environment's step with a gait wrapper, measured in interleaved rounds so
@@ -8,6 +8,13 @@ that load from other processes hits both alike; the best round of each is report
 ``train``: SAC environment steps per second for (a) one SB3 process with torch's default
 threads and (b) the sweep runner's pool, one single-threaded process per core, run at the
 same time; target on 2 cores: (b) at least 1.6x (a).
+
+``learn``: SAC and PPO side by side, one single-threaded process each, for the same wall
+budget, each evaluated on the training schedule (3 deterministic 50 s episodes every
+``eval_every`` steps, evaluation time counted in the wall time as in a run's history). It
+prints each learner's environment steps per second of training, their ratio, and the wall
+time at which each first runs 100 m (mean of the evaluation's episodes); SAC's from the
+shipped histories when it does not get there within the budget.
 """
 
 from __future__ import annotations
@@ -76,7 +83,7 @@ def _train_worker(args: tuple[int, int | None, int]) -> dict[str, float]:
     from quadlab.runs.config import RunConfig
     from quadlab.runs.sac import make_sac
 
-    cfg = RunConfig(gait="gallop", seed=seed, total_steps=steps, learning_starts=200)
+    cfg = RunConfig(gait="gallop", seed=seed, total_steps=steps, learning_starts=200, eval_every=min(1000, steps))
     model = make_sac(cfg)
     t = time.perf_counter()
     model.learn(total_timesteps=steps, progress_bar=False)
@@ -116,6 +123,74 @@ def bench_train(steps: int = 3000, workers: int | None = None) -> dict[str, floa
     }
 
 
+def _learn_worker(args: tuple[str, str, float, float, int]) -> dict:
+    """Train one learner for ``seconds`` of wall time, evaluating on its schedule."""
+    algo, gait, target_speed, seconds, seed = args
+    import torch
+
+    torch.set_num_threads(1)
+    from quadlab.runs.config import RunConfig, make_env
+    from quadlab.runs.learners import learner
+    from quadlab.runs.training import evaluate_policy_rows
+
+    cfg = RunConfig(algo=algo, gait=gait, target_speed=target_speed, seed=seed)
+    impl = learner(algo)
+    model, eval_env = impl.make_model(cfg), make_env(cfg)
+    start = time.perf_counter()
+    train_s, rows = 0.0, []
+    while time.perf_counter() - start < seconds:
+        t = time.perf_counter()
+        model.learn(cfg.eval_every, reset_num_timesteps=False, progress_bar=False)
+        train_s += time.perf_counter() - t
+        rows += evaluate_policy_rows(impl.current_policy(model), eval_env, cfg, int(model.num_timesteps),
+                                     time.perf_counter() - start)
+    return {"algo": algo, "steps": int(model.num_timesteps), "train_s": train_s,
+            "wall_s": time.perf_counter() - start, "rows": rows}
+
+
+def _first_reach(rows: list[dict], metres: float) -> tuple[float, float]:
+    import pandas as pd
+
+    evals = pd.DataFrame(rows).groupby("timesteps").agg(distance=("distance", "mean"), wall=("wall_time", "max"))
+    hit = evals[evals["distance"] >= metres]
+    return (float(hit["wall"].iloc[0]), float(hit.index[0])) if len(hit) else (float("nan"), float("nan"))
+
+
+def bench_learn(seconds: float = 300.0, gait: str = "gallop", target_speed: float = 3.0, seed: int = 0,
+                metres: float = 100.0) -> dict:
+    """SAC and PPO side by side for ``seconds`` each (one process each, at the same time)."""
+    import math
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(2, mp_context=ctx) as pool:
+        jobs = {algo: pool.submit(_learn_worker, (algo, gait, target_speed, seconds, seed)) for algo in ("sac", "ppo")}
+        runs = {algo: job.result() for algo, job in jobs.items()}
+    out: dict = {"gait": gait, "target_speed": target_speed, "seed": seed, "budget_s": seconds, "metres": metres}
+    for algo, run in runs.items():
+        reach_s, reach_steps = _first_reach(run["rows"], metres)
+        out[algo] = {"steps": run["steps"], "train_steps_per_s": run["steps"] / run["train_s"],
+                     "wall_s": run["wall_s"], "reach_s": reach_s, "reach_steps": reach_steps,
+                     "final_distance": float(sum(r["distance"] for r in run["rows"][-3:]) / min(3, len(run["rows"])))}
+    out["ratio_ppo_over_sac_steps_per_s"] = out["ppo"]["train_steps_per_s"] / out["sac"]["train_steps_per_s"]
+    if math.isnan(out["sac"]["reach_s"]):
+        out["sac"]["reach_s_shipped"] = _shipped_reach(gait, target_speed, metres)
+    return out
+
+
+def _shipped_reach(gait: str, target_speed: float, metres: float) -> list[float]:
+    """Wall seconds at which each shipped SAC run of the condition first ran ``metres``."""
+    from quadlab.analysis.curves import time_to_reach
+    from quadlab.analysis.shipped import load_experiment
+    from quadlab.runs.config import RunConfig
+
+    condition = RunConfig(gait=gait, target_speed=target_speed).condition
+    history = load_experiment("paper").history
+    reach = time_to_reach(history[history["condition"] == condition], metres)
+    return [round(x, 1) for x in reach["wall_time"]]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m quadlab.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -127,7 +202,26 @@ def main(argv: list[str] | None = None) -> int:
     p_train = sub.add_parser("train", help="SAC steps/s: one process versus the pool")
     p_train.add_argument("--steps", type=int, default=3000)
     p_train.add_argument("--workers", type=int, default=None)
+    p_learn = sub.add_parser("learn", help="SAC and PPO side by side for a wall budget: steps/s, time to 100 m")
+    p_learn.add_argument("--seconds", type=float, default=300.0)
+    p_learn.add_argument("--gait", default="gallop")
+    p_learn.add_argument("--target-speed", type=float, default=3.0)
+    p_learn.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    if args.what == "learn":
+        result = bench_learn(args.seconds, args.gait, args.target_speed, args.seed)
+        for algo in ("sac", "ppo"):
+            r = result[algo]
+            reach = (f"{r['reach_s'] / 60:.1f} min ({r['reach_steps']:,.0f} steps)" if r["reach_s"] == r["reach_s"]
+                     else f"not within {args.seconds:.0f} s")
+            print(f"{algo}: {r['train_steps_per_s']:7.0f} steps/s of training, {r['steps']:,} steps, "
+                  f"last distance {r['final_distance']:.1f} m, first 100 m: {reach}")
+        if "reach_s_shipped" in result["sac"]:
+            print("sac, shipped runs of this condition, first 100 m at (min):",
+                  [round(s / 60, 1) for s in result["sac"]["reach_s_shipped"]])
+        print(f"ratio PPO / SAC steps/s: {result['ratio_ppo_over_sac_steps_per_s']:.1f}")
+        print(json.dumps(result, indent=2))
+        return 0
     if args.what == "env":
         result = bench_env(args.steps, args.rounds, args.gait)
         ok = result["ratio_env_over_raw"] <= result["target_ratio"]

@@ -15,6 +15,7 @@ import json
 import sys
 from pathlib import Path
 
+from quadlab.runs.config import ALGOS
 from quadlab.sim.gaits import GAITS
 from quadlab.sim.model import SPRING_CONDITIONS
 from quadlab.util.validate import integer
@@ -47,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train", help="train one run from flags")
+    p.add_argument("--algo", type=_choice("learner", ALGOS), default="sac",
+                   help="sac (the paper's learner, default) or ppo (many environments, minutes per run)")
     p.add_argument("--gait", type=_choice("gait", GAITS), default="gallop")
     p.add_argument("--target-speed", type=float, default=3.0)
     p.add_argument("--springs", type=_choice("spring condition", sorted(SPRING_CONDITIONS)), default="default")
@@ -211,12 +214,15 @@ def _dispatch(args) -> int:
 
         overrides = {k: v for k, v in {"total_steps": args.steps, "eval_every": args.eval_every,
                                        "eval_episodes": args.eval_episodes}.items() if v is not None}
-        cfg = RunConfig(gait=args.gait, target_speed=args.target_speed, springs=args.springs,
+        cfg = RunConfig(algo=args.algo, gait=args.gait, target_speed=args.target_speed, springs=args.springs,
                         stiffness_scale=args.stiffness_scale, damping_scale=args.damping_scale,
                         gait_delay=args.gait_delay, seed=args.seed)
         from quadlab.util.quick import is_quick
         if args.quick or is_quick():
             cfg = cfg.quick()
+        if "total_steps" in overrides and "eval_every" not in overrides:
+            # a short run still gets a learning curve: evaluate at least at its end
+            overrides["eval_every"] = min(cfg.eval_every, overrides["total_steps"])
         if overrides:
             cfg = RunConfig.from_dict({**cfg.to_dict(), **overrides})
         manifest = train_run(cfg, args.results, args.cache)

@@ -137,7 +137,8 @@ def test_a_bad_value_names_the_file_and_the_run(tmp_path):
     assert "unknown gait 'canter'" in _error(path)
     path = _write(tmp_path, "conditions: [{gait: gallop, gamma: 2}]\n")
     message = _error(path)
-    assert "gamma must be a finite number > 0 and <= 1, got 2" in message and "{'gait': 'gallop', 'gamma': 2}" in message
+    assert "gamma must be a finite number > 0 and <= 1, got 2" in message
+    assert "{'gait': 'gallop', 'gamma': 2}" in message
 
 
 def test_name_must_be_text(tmp_path):

@@ -35,6 +35,7 @@ from quadlab.analysis.curves import (
     learning_curves,
     per_run_curves,
     steps_to_fraction,
+    time_to_reach,
 )
 from quadlab.analysis.gait_runs import gait_labels, gait_table, load_rollouts_by_run
 from quadlab.analysis.statistics import (
@@ -50,5 +51,5 @@ __all__ = [
     "SMOOTH_EVALUATIONS", "bootstrap_ci", "bootstrap_coverage", "bootstrap_diff", "claims_table",
     "convergence", "convergence_summary", "final_values", "gait_labels", "gait_table",
     "hierarchical_bootstrap", "hierarchical_bootstrap_diff", "late_change", "learning_curves",
-    "load_rollouts_by_run", "per_run_curves", "steps_to_fraction", "verdict",
+    "load_rollouts_by_run", "per_run_curves", "steps_to_fraction", "time_to_reach", "verdict",
 ]

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from quadlab.analysis.statistics import bootstrap_ci
-from quadlab.util.validate import integer
+from quadlab.util.validate import finite_number, integer
 
 #: Centred rolling window (in evaluations) that smooths a curve before steps-to-fraction.
 SMOOTH_EVALUATIONS = 5
@@ -45,6 +45,25 @@ def per_run_curves(history: pd.DataFrame, metric: str) -> pd.DataFrame:
     curves = (history.groupby([*cols, "timesteps"], sort=True, dropna=False)[metric]
               .mean().rename("value").reset_index())
     return curves.sort_values(["run_id", "timesteps"], ignore_index=True)
+
+
+def time_to_reach(history: pd.DataFrame, threshold: float = 100.0, metric: str = "distance") -> pd.DataFrame:
+    """Per run, the first evaluation whose mean ``metric`` (over its episodes) reaches
+    ``threshold``: columns ``run_id, condition, seed, timesteps, wall_time`` (NaN for a run
+    that never gets there). ``wall_time`` is the run's own clock at that evaluation (training
+    and evaluation so far, as the history records it)."""
+    _check_metric(history, metric)
+    threshold = finite_number("threshold", threshold)
+    cols = [c for c in _RUN_COLUMNS if c in history.columns]
+    out = []
+    for key, run in history.groupby(cols, sort=True, dropna=False):
+        evals = run.groupby("timesteps", sort=True).agg(value=(metric, "mean"), wall_time=("wall_time", "max"))
+        hit = evals[evals["value"] >= threshold]
+        row = dict(zip(cols, key if isinstance(key, tuple) else (key,)))
+        row["timesteps"] = float(hit.index[0]) if len(hit) else math.nan
+        row["wall_time"] = float(hit["wall_time"].iloc[0]) if len(hit) else math.nan
+        out.append(row)
+    return pd.DataFrame(out, columns=[*cols, "timesteps", "wall_time"])
 
 
 def learning_curves(history: pd.DataFrame, metric: str, by: str = "condition") -> pd.DataFrame:

@@ -10,10 +10,9 @@ from typing import Any
 
 import pandas as pd
 
-from quadlab.runs.config import HISTORY_COLUMNS
+from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
+from quadlab.runs.learners import learner
 from quadlab.runs.provenance import timestamp
-from quadlab.runs.sac import load_replay_buffer, load_resume_state, save_replay_buffer, save_resume_state
-from quadlab.sim.env import PlanarQuadrupedEnv
 from quadlab.util.io import atomic_write_json
 
 
@@ -22,7 +21,8 @@ def default_cache_dir() -> Path:
 
 
 class Checkpoints:
-    """Model + replay buffer + history so far, saved every so often for one run.
+    """Model, learner state (SAC: the replay buffer; PPO: the normalisation and every
+    environment), and history so far, saved every so often for one run.
 
     Each checkpoint is written into its own folder ``step-N``; the file ``latest.json`` (written
     atomically) names the complete one, so a kill while saving leaves the previous checkpoint
@@ -59,8 +59,7 @@ class Checkpoints:
             shutil.rmtree(folder)
         folder.mkdir(parents=True)
         model.save(folder / "model.zip")
-        save_replay_buffer(model.replay_buffer, folder / "replay.npz")
-        save_resume_state(model, folder)
+        learner(_algo_of(model)).save_state(model, folder)
         pd.DataFrame(history, columns=HISTORY_COLUMNS).to_csv(folder / "history.csv", index=False,
                                                               float_format="%.8g")
         atomic_write_json(folder / "state.json", {"timesteps": steps, "wall_time": wall_time,
@@ -71,16 +70,9 @@ class Checkpoints:
             shutil.rmtree(previous, ignore_errors=True)
         return folder
 
-    def load(self, folder: Path, env: PlanarQuadrupedEnv):
-        from stable_baselines3 import SAC
-
-        exact = (folder / "resume.json").exists()
-        # With the saved state, keep the observation the model was about to act on instead
-        # of starting a new episode (SB3 would otherwise reset the environment).
-        model = SAC.load(folder / "model.zip", env=env, device="cpu", force_reset=not exact)
-        load_replay_buffer(model.replay_buffer, folder / "replay.npz")
-        if exact:
-            load_resume_state(model, folder)
+    def load(self, folder: Path, cfg: RunConfig):
+        """The model, history so far, wall time and segments of a checkpoint of run ``cfg``."""
+        model = learner(cfg.algo).load_model(folder, cfg)
         history = pd.read_csv(folder / "history.csv").to_dict("records")
         state = json.loads((folder / "state.json").read_text())
         # Checkpoints from before segments were recorded: the first segment is unknown.
@@ -100,3 +92,6 @@ class Checkpoints:
         shutil.rmtree(self.root, ignore_errors=True)
 
 
+def _algo_of(model) -> str:
+    """The learner of an SB3 model: its class name, lower case (``SAC`` -> ``"sac"``)."""
+    return type(model).__name__.lower()

@@ -6,11 +6,14 @@ A run's folder ``<results>/<run_id>/`` holds:
 file                content
 ==================  ==========================================================================
 ``history.csv``     the evaluation history, one row per evaluation episode
-``policy.pt``       the final deterministic policy (SB3's SAC ``Actor``; ``Actor.load`` reads it)
+``policy.pt``       the final deterministic policy: SB3's SAC ``Actor`` (``Actor.load`` reads it),
+                    or for PPO its ``ActorCriticPolicy`` (``ActorCriticPolicy.load``)
+``normalization.npz`` PPO only: the observation statistics the policy was trained with
+``vecnormalize.pkl``  PPO only: the same statistics in SB3's own ``VecNormalize`` format
 ``rollouts.npz``    recorded evaluation episodes of the final policy (speeds, controls, joint
                     power, foot contacts and forces; see :class:`quadlab.measure.rollout.Rollout`)
 ``manifest.json``   configuration, seed, quadlab version, git commit, package versions,
-                    observation layout, status, timings and the SHA-256 of every file above
+                    observation layout, learner, status, timings and the SHA-256 of every file above
 ==================  ==========================================================================
 
 The folder is assembled under a temporary name and renamed when complete, so a folder with a
@@ -32,16 +35,23 @@ import pandas as pd
 
 from quadlab.measure.rollout import Rollout, load_rollouts, save_rollouts
 from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
+from quadlab.runs.errors import ResultMismatch
+from quadlab.runs.learners import learner
 from quadlab.runs.provenance import git_commit, package_versions, quadlab_version
 from quadlab.sim.env import OBSERVATION_LAYOUT
 from quadlab.util.io import atomic_write_json, sha256
 
 FORMAT = 1
+#: The files of a SAC run (the paper's learner); :func:`run_files` gives any learner's.
 RUN_FILES = ("history.csv", "policy.pt", "rollouts.npz")
 
+__all__ = ["FORMAT", "RUN_FILES", "ResultMismatch", "load_final_rollouts", "load_history", "load_policy",
+           "read_manifest", "run_files", "run_state", "verify_run", "write_run"]
 
-class ResultMismatch(ValueError):
-    """A stored result does not match this code or has been altered."""
+
+def run_files(algo: str) -> tuple[str, ...]:
+    """The checksummed files of a result folder made by learner ``algo``."""
+    return ("history.csv", "rollouts.npz", *learner(algo).POLICY_FILES)
 
 
 def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts: list[Rollout],
@@ -56,7 +66,7 @@ def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts:
     tmp.mkdir(parents=True)
     frame = pd.DataFrame(history, columns=HISTORY_COLUMNS)
     frame.to_csv(tmp / "history.csv", index=False, float_format="%.8g")
-    model.actor.save(str(tmp / "policy.pt"))
+    learner(cfg.algo).save_policy(model, tmp)
     save_rollouts(rollouts, tmp / "rollouts.npz")
     final_metrics = pd.DataFrame([rollout_metrics(r) for r in rollouts]).mean().to_dict()
     manifest = {
@@ -71,10 +81,11 @@ def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts:
         "packages": package_versions(),
         "observation_layout": list(OBSERVATION_LAYOUT),
         "action_dim": int(model.action_space.shape[0]),
+        "learner": cfg.algo,
         "history_rows": len(frame),
         "final_evaluation": final_metrics,
         "timings": timings,
-        "files": {name: sha256(tmp / name) for name in RUN_FILES},
+        "files": {name: sha256(tmp / name) for name in run_files(cfg.algo)},
     }
     atomic_write_json(tmp / "manifest.json", manifest)
     os.replace(tmp, final)  # atomic: the folder appears complete or not at all
@@ -146,7 +157,11 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
     if m.get("action_dim") != expected_dim:
         raise ResultMismatch(f"{folder.name}: action size {m.get('action_dim')} but gait {cfg.gait!r} "
                              f"has {expected_dim}")
-    for name in RUN_FILES:
+    # Manifests from before PPO have no "learner": they are SAC's, as their config says.
+    if m.get("learner", "sac") != cfg.algo:
+        raise ResultMismatch(f"{folder.name}: the manifest's learner {m.get('learner')!r} is not its "
+                             f"configuration's ({cfg.algo!r}); the manifest was altered")
+    for name in run_files(cfg.algo):
         path = folder / name
         if not path.is_file():
             raise ResultMismatch(f"{folder.name}: file {name} is " + ("not a file" if path.exists() else "missing"))
@@ -236,10 +251,13 @@ def load_final_rollouts(cfg: RunConfig, results_dir: str | Path) -> list[Rollout
     return load_rollouts(folder / "rollouts.npz")
 
 
-def load_policy(folder: str | Path):
-    """The final policy of a run (an SB3 ``Actor``; it has ``predict``), verified first."""
-    from stable_baselines3.sac.policies import Actor
-
+def load_policy(folder: str | Path, algo: str | None = None):
+    """The final policy of a run, verified first; it has ``predict``: SB3's SAC ``Actor``, or
+    for PPO a :class:`~quadlab.runs.ppo.NormalizedPolicy` (the network with its observation
+    normalisation). With ``algo``, a run made by another learner is refused."""
     folder = Path(folder)
-    verify_run(folder)
-    return Actor.load(str(folder / "policy.pt"), device="cpu")
+    m = verify_run(folder)
+    made_by = m["config"].get("algo", "sac")
+    if algo is not None and algo != made_by:
+        raise ResultMismatch(f"{folder.name} was trained with {made_by}, not {algo}")
+    return learner(made_by).load_policy(folder)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from quadlab.runs.config import RunConfig, make_env
+from quadlab.runs.errors import ResultMismatch
 from quadlab.sim.env import PlanarQuadrupedEnv
 from quadlab.util.io import atomic_write_json
 
@@ -85,3 +86,61 @@ def load_resume_state(model, folder: Path) -> None:
     model.action_space.np_random.bit_generator.state = state["action_space_rng"]
 
 
+
+
+# -- the learner interface (see quadlab.runs.learners) ------------------------------------
+
+#: Files of a SAC run's final policy inside its result folder.
+POLICY_FILES = ("policy.pt",)
+
+
+def make_model(cfg: RunConfig):
+    return make_sac(cfg)
+
+
+def current_policy(model):
+    """The policy to evaluate during training: the model itself (it has ``predict``)."""
+    return model
+
+
+def save_policy(model, folder: Path) -> None:
+    """The final deterministic policy: SB3's SAC ``Actor`` (``Actor.load`` reads it)."""
+    model.actor.save(str(Path(folder) / "policy.pt"))
+
+
+def load_policy(folder: Path):
+    from stable_baselines3.sac.policies import Actor
+
+    _check_made_by(folder, "sac")
+    return Actor.load(str(Path(folder) / "policy.pt"), device="cpu")
+
+
+def save_state(model, folder: Path) -> None:
+    """The replay buffer and the exact-resume state, beside ``model.zip``."""
+    save_replay_buffer(model.replay_buffer, Path(folder) / "replay.npz")
+    save_resume_state(model, Path(folder))
+
+
+def load_model(folder: Path, cfg: RunConfig):
+    """A SAC model resumed from a checkpoint folder."""
+    from stable_baselines3 import SAC
+
+    folder = Path(folder)
+    exact = (folder / "resume.json").exists()
+    # With the saved state, keep the observation the model was about to act on instead
+    # of starting a new episode (SB3 would otherwise reset the environment).
+    model = SAC.load(folder / "model.zip", env=make_env(cfg), device="cpu", force_reset=not exact)
+    load_replay_buffer(model.replay_buffer, folder / "replay.npz")
+    if exact:
+        load_resume_state(model, folder)
+    return model
+
+
+def _check_made_by(folder: Path, algo: str) -> None:
+    """Refuse a result folder whose manifest says another learner made it."""
+    path = Path(folder) / "manifest.json"
+    if path.is_file():
+        config = json.loads(path.read_text()).get("config", {})
+        made_by = config.get("algo", "sac") if isinstance(config, dict) else "sac"
+        if made_by != algo:
+            raise ResultMismatch(f"{Path(folder).name} was trained with {made_by}, not {algo}")

@@ -30,15 +30,17 @@ from quadlab.measure.rollout import run_episode
 from quadlab.runs import results
 from quadlab.runs.checkpoints import Checkpoints, default_cache_dir
 from quadlab.runs.config import EVAL_SEED_OFFSET, HISTORY_METRICS, RunConfig, make_env
+from quadlab.runs.learners import learner
 from quadlab.runs.provenance import git_commit, timestamp
-from quadlab.runs.sac import make_sac
 from quadlab.sim.env import PlanarQuadrupedEnv
 from quadlab.util.io import LockHeld, exclusive_lock, writable_folder
 
 
 def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timesteps: int,
                          wall_time: float, return_rollouts: bool = False):
-    """Deterministic evaluation episodes: history rows (and the rollouts if asked)."""
+    """Deterministic evaluation episodes: history rows (and the rollouts if asked). ``model``
+    is anything with ``predict`` (for PPO: the policy with its normalisation,
+    :func:`quadlab.runs.ppo.current_policy`)."""
     rows, rollouts = [], []
     for k in range(cfg.eval_episodes):
         seed = EVAL_SEED_OFFSET + 1000 * cfg.seed + k
@@ -58,33 +60,54 @@ def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints,
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
 
+    impl = learner(cfg.algo)
+    on_policy = cfg.algo == "ppo"
+
     class EvaluateAndCheckpoint(BaseCallback):
-        """Evaluate every ``eval_every`` steps and checkpoint every ``checkpoint_every``."""
+        """Evaluate every ``eval_every`` steps and checkpoint every ``checkpoint_every``.
+
+        SAC steps one environment at a time: it evaluates after every ``eval_every``-th step
+        and checkpoints before the next. PPO's steps come ``ppo_n_envs`` at a time and its
+        policy changes only between rollouts, so it evaluates and checkpoints at the start of
+        the first rollout at or after each multiple (and evaluates once more at the end).
+        """
 
         def _on_training_start(self) -> None:
+            self.evaluated = int(self.model.num_timesteps) // cfg.eval_every
             self.bar = tqdm(total=cfg.total_steps, initial=int(self.model.num_timesteps),
                             desc=cfg.run_id[:40], position=position, leave=False,
                             disable=not progress, mininterval=2.0, unit="step")
 
+        def _evaluate(self, steps: int) -> None:
+            rows = evaluate_policy_rows(impl.current_policy(self.model), eval_env, cfg, steps, clock["elapsed"]())
+            history.extend(rows)
+            checkpoints.write_progress(steps, clock["elapsed"]())
+            self.bar.set_postfix(distance=f"{np.mean([r['distance'] for r in rows]):.1f}")
+            self.evaluated = steps // cfg.eval_every
+
         def _on_step(self) -> bool:
             steps = int(self.model.num_timesteps)
-            self.bar.update(1)
-            if steps % cfg.eval_every == 0:
-                rows = evaluate_policy_rows(self.model, eval_env, cfg, steps, clock["elapsed"]())
-                history.extend(rows)
-                checkpoints.write_progress(steps, clock["elapsed"]())
-                self.bar.set_postfix(distance=f"{np.mean([r['distance'] for r in rows]):.1f}")
+            self.bar.update(self.training_env.num_envs)
+            if not on_policy and steps % cfg.eval_every == 0:
+                self._evaluate(steps)
             return True
 
         def _on_rollout_start(self) -> None:
-            # Between two environment steps (train_freq=1: before each one) the model, its
-            # replay buffer, the environment and the random generators agree; in _on_step
-            # the step's transition and gradient update are still to come.
+            # Between two environment steps (SAC, train_freq=1: before each one) or two
+            # rollouts (PPO, after the update) the model, its buffers, the environments and the
+            # random generators agree; nothing of the next step is done yet.
             steps = int(self.model.num_timesteps)
-            if steps % cfg.checkpoint_every == 0 and 0 < steps < cfg.total_steps and steps != resumed_at:
+            if on_policy and steps // cfg.eval_every > self.evaluated:
+                self._evaluate(steps)
+            due = steps % cfg.checkpoint_every == 0 if not on_policy else (
+                steps // cfg.checkpoint_every > (steps - cfg.ppo_n_envs * cfg.ppo_n_steps) // cfg.checkpoint_every)
+            if due and 0 < steps < cfg.total_steps and steps != resumed_at:
                 checkpoints.save(self.model, history, clock["elapsed"](), segments)
 
         def _on_training_end(self) -> None:
+            steps = int(self.model.num_timesteps)
+            if on_policy and steps // cfg.eval_every > self.evaluated:
+                self._evaluate(steps)
             self.bar.close()
 
     return EvaluateAndCheckpoint()
@@ -147,12 +170,12 @@ def _train_claimed(cfg: RunConfig, final: Path, checkpoints: Checkpoints, progre
     """Train (or resume) and write the run; the caller holds the run's locks."""
     import torch
 
-    env, eval_env = make_env(cfg), make_env(cfg)
+    eval_env = make_env(cfg)
     latest = checkpoints.latest()
     if latest is not None:
-        model, history, wall_before, segments = checkpoints.load(latest, env)
+        model, history, wall_before, segments = checkpoints.load(latest, cfg)
     else:
-        model, history, wall_before, segments = make_sac(cfg, env), [], 0.0, []
+        model, history, wall_before, segments = learner(cfg.algo).make_model(cfg), [], 0.0, []
     start = time.perf_counter()
     clock = {"elapsed": lambda: wall_before + time.perf_counter() - start}
     commit = git_commit()  # the code that trains, not whatever is checked out at the end
@@ -169,12 +192,14 @@ def _train_claimed(cfg: RunConfig, final: Path, checkpoints: Checkpoints, progre
                                        segments, resumed_at))
     train_wall = clock["elapsed"]()
 
-    _, rollouts = evaluate_policy_rows(model, eval_env, cfg, cfg.total_steps, train_wall, return_rollouts=True)
+    steps = int(model.num_timesteps)  # PPO ends at a whole rollout, at or after total_steps
+    _, rollouts = evaluate_policy_rows(learner(cfg.algo).current_policy(model), eval_env, cfg, steps, train_wall,
+                                       return_rollouts=True)
     manifest = results.write_run(
         final, cfg, model, history, rollouts, commit=commit,
         timings={"started": segments[0]["started"] or segments[-1]["started"],
                  "finished": timestamp(),
-                 "train_wall_s": train_wall, "steps_per_s": cfg.total_steps / train_wall if train_wall else None,
+                 "train_wall_s": train_wall, "steps": steps, "steps_per_s": steps / train_wall if train_wall else None,
                  "torch_threads": torch.get_num_threads(),
                  "resumed_from_steps": [seg["from_steps"] for seg in segments[1:]], "segments": segments},
     )

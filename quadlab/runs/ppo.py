@@ -1,0 +1,197 @@
+"""The fast learner: Stable-Baselines3's PPO over many environments in one process.
+
+On-policy learning over many copies of the environment is how locomotion is trained fast
+(legged_gym, MuJoCo Playground, Brax): each update uses ``ppo_n_envs x ppo_n_steps`` fresh
+transitions, and no replay buffer has to be kept. Two things SAC does not need make PPO work
+here: the observations are normalised by running statistics (``VecNormalize``), and so are
+the rewards (scaled by the running spread of the discounted return).
+
+The observation statistics are part of the policy: a PPO result folder holds them beside the
+network (``normalization.npz``, plain arrays; and ``vecnormalize.pkl``, SB3's own format), and
+:class:`NormalizedPolicy` applies them wherever the policy is evaluated, rendered or loaded.
+In plain SB3::
+
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    policy = ActorCriticPolicy.load("policy.pt")
+    venv = VecNormalize.load("vecnormalize.pkl", DummyVecEnv([make_env]))
+    venv.training, venv.norm_reward = False, False
+    action, _ = policy.predict(venv.normalize_obs(obs), deterministic=True)
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadlab.runs.config import RunConfig, make_env
+from quadlab.runs.errors import ResultMismatch
+from quadlab.util.io import atomic_write_json
+
+#: Files of a PPO run's final policy inside its result folder.
+POLICY_FILES = ("policy.pt", "normalization.npz", "vecnormalize.pkl")
+
+
+class NormalizedPolicy:
+    """A policy network with the observation normalisation it was trained with.
+
+    ``predict(obs, deterministic=True)`` normalises ``obs`` (clip((obs - mean) / sqrt(var +
+    epsilon), -clip_obs, clip_obs)), then asks the network, as SB3's ``VecNormalize`` does.
+    """
+
+    def __init__(self, policy: Any, mean: np.ndarray, var: np.ndarray, clip_obs: float, epsilon: float) -> None:
+        self.policy = policy
+        self.mean = np.asarray(mean, dtype=np.float64)
+        self.var = np.asarray(var, dtype=np.float64)
+        self.clip_obs = float(clip_obs)
+        self.epsilon = float(epsilon)
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        z = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        action, _ = self.policy.predict(self.normalize(obs), deterministic=deterministic)
+        return action, None
+
+
+def make_vec_env(cfg: RunConfig):
+    """``ppo_n_envs`` copies of the run's environment in one process, normalised."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv = DummyVecEnv([lambda: Monitor(make_env(cfg)) for _ in range(cfg.ppo_n_envs)])
+    return VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=cfg.gamma)
+
+
+def make_ppo(cfg: RunConfig, venv: Any = None):
+    """An SB3 PPO model with the run's settings, on ``ppo_n_envs`` normalised environments."""
+    from stable_baselines3 import PPO
+
+    venv = venv if venv is not None else make_vec_env(cfg)
+    return PPO(
+        "MlpPolicy", venv,
+        learning_rate=cfg.learning_rate, n_steps=cfg.ppo_n_steps, batch_size=cfg.ppo_batch_size,
+        n_epochs=cfg.ppo_epochs, gamma=cfg.gamma, gae_lambda=cfg.ppo_gae_lambda, clip_range=cfg.ppo_clip_range,
+        ent_coef=cfg.ppo_ent_coef, vf_coef=0.5, max_grad_norm=0.5,
+        policy_kwargs={"net_arch": {"pi": list(cfg.ppo_hidden), "vf": list(cfg.ppo_hidden)},
+                       "log_std_init": cfg.ppo_log_std_init},
+        seed=cfg.seed, device="cpu", verbose=0,
+    )
+
+
+def current_policy(model: Any) -> NormalizedPolicy:
+    """The model's policy with the current normalisation (a view: it follows training)."""
+    rms = model.get_env().obs_rms
+    venv = model.get_env()
+    return NormalizedPolicy(model.policy, rms.mean, rms.var, venv.clip_obs, venv.epsilon)
+
+
+# -- result folders -----------------------------------------------------------------------
+
+
+def save_policy(model: Any, folder: Path) -> None:
+    """Write the final policy (``POLICY_FILES``) into a result folder being assembled."""
+    folder = Path(folder)
+    venv = model.get_env()
+    model.policy.save(str(folder / "policy.pt"))
+    rms = venv.obs_rms
+    np.savez(folder / "normalization.npz", mean=rms.mean, var=rms.var, count=np.float64(rms.count),
+             clip_obs=np.float64(venv.clip_obs), epsilon=np.float64(venv.epsilon))
+    venv.save(str(folder / "vecnormalize.pkl"))
+
+
+def load_policy(folder: Path) -> NormalizedPolicy:
+    """The final policy of a PPO result folder, with its observation normalisation."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    folder = Path(folder)
+    _check_made_by(folder, "ppo")
+    policy = ActorCriticPolicy.load(str(folder / "policy.pt"), device="cpu")
+    with np.load(folder / "normalization.npz") as z:
+        return NormalizedPolicy(policy, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]))
+
+
+# -- exact checkpoints --------------------------------------------------------------------
+
+
+def save_state(model: Any, folder: Path) -> None:
+    """Everything besides ``model.zip`` that a resumed run needs to go on exactly: the
+    normalisation statistics and discounted returns, every environment's state, the last
+    observations and episode starts, and the random generators. Taken at the start of a
+    rollout, when the rollout buffer is empty."""
+    import torch
+
+    folder = Path(folder)
+    venv = model.get_env()
+    venv.save(str(folder / "vecnormalize.pkl"))
+    envs = [e.unwrapped.get_state() for e in venv.venv.envs]
+    kind, keys, pos, has_gauss, cached = np.random.get_state()
+    arrays: dict[str, Any] = {
+        "returns": venv.returns, "last_obs": model._last_obs, "last_episode_starts": model._last_episode_starts,
+        "numpy_keys": keys, "torch_rng": torch.get_rng_state().numpy(),
+    }
+    for i, state in enumerate(envs):
+        for name in ("physics", "warnings", "delay_line"):
+            arrays[f"env{i}_{name}"] = state.pop(name)
+    tmp = folder / "resume.tmp.npz"
+    np.savez(tmp, **arrays)
+    tmp.replace(folder / "resume.npz")
+    atomic_write_json(folder / "resume.json", {
+        "envs": envs, "monitor": [_monitor_state(e) for e in venv.venv.envs],
+        "numpy_global": {"kind": kind, "pos": int(pos), "has_gauss": int(has_gauss), "cached_gaussian": float(cached)},
+    })
+
+
+def load_model(folder: Path, cfg: RunConfig):
+    """A PPO model resumed from a checkpoint folder written with :func:`save_state`."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    folder = Path(folder)
+    base = make_vec_env(cfg).venv
+    venv = VecNormalize.load(str(folder / "vecnormalize.pkl"), base)
+    model = PPO.load(folder / "model.zip", env=venv, device="cpu")
+    state = json.loads((folder / "resume.json").read_text())
+    with np.load(folder / "resume.npz") as z:
+        arrays = {name: z[name] for name in z.files}
+    venv.returns = arrays["returns"]
+    for i, (env, env_state, monitor) in enumerate(zip(base.envs, state["envs"], state["monitor"])):
+        env.unwrapped.set_state({**env_state, **{k: arrays[f"env{i}_{k}"] for k in ("physics", "warnings",
+                                                                                   "delay_line")}})
+        _set_monitor_state(env, monitor)
+    model._last_obs = arrays["last_obs"]
+    model._last_episode_starts = arrays["last_episode_starts"]
+    g = state["numpy_global"]
+    # PPO.load re-seeded the global generators; put back where training had got to.
+    np.random.set_state((g["kind"], arrays["numpy_keys"], g["pos"], g["has_gauss"], g["cached_gaussian"]))
+    torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
+    return model
+
+
+def _monitor_state(env: Any) -> dict[str, Any]:
+    # The Monitor's running episode (its reward sum feeds SB3's episode statistics only).
+    return {"rewards": [float(r) for r in env.rewards], "needs_reset": bool(env.needs_reset)}
+
+
+def _set_monitor_state(env: Any, state: dict[str, Any]) -> None:
+    env.rewards = list(state["rewards"])
+    env.needs_reset = bool(state["needs_reset"])
+
+
+def make_model(cfg: RunConfig):
+    return make_ppo(cfg)
+
+
+def _check_made_by(folder: Path, algo: str) -> None:
+    """Refuse a result folder whose manifest says another learner made it."""
+    path = Path(folder) / "manifest.json"
+    if path.is_file():
+        config = json.loads(path.read_text()).get("config", {})
+        made_by = config.get("algo", "sac") if isinstance(config, dict) else "sac"
+        if made_by != algo:
+            raise ResultMismatch(f"{Path(folder).name} was trained with {made_by}, not {algo}")

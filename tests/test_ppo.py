@@ -1,0 +1,191 @@
+"""The second learner, PPO over many environments in one process (quick mode: seconds)."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from quadlab.measure.metrics import evaluate
+from quadlab.runs.config import RunConfig, make_env
+from quadlab.runs.results import ResultMismatch, load_policy, read_manifest, verify_run
+from quadlab.runs.training import train_run
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def quick_ppo(**kw):
+    return RunConfig(algo="ppo", **kw).quick()
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory):
+    torch.set_num_threads(1)
+    base = tmp_path_factory.mktemp("ppo")
+    cfg = quick_ppo(gait="gallop", seed=1)
+    manifest = train_run(cfg, base / "results", base / "cache", progress=False)
+    return cfg, base / "results" / cfg.run_id, manifest
+
+
+def test_a_quick_ppo_run_end_to_end(ppo_run):
+    cfg, folder, manifest = ppo_run
+    assert folder.name.startswith("ppo-gallop-v3-default-s1-")
+    assert manifest["config"]["algo"] == "ppo" and manifest["learner"] == "ppo"
+    assert {"policy.pt", "normalization.npz", "vecnormalize.pkl"} <= set(manifest["files"])
+    verify_run(folder)
+    history = pd.read_csv(folder / "history.csv")
+    # one evaluation at the first rollout boundary at or after every multiple of eval_every
+    rollout = cfg.ppo_n_envs * cfg.ppo_n_steps
+    steps = sorted(history["timesteps"].unique())
+    assert steps == [k * rollout for k in range(1, cfg.total_steps // rollout + 1)]
+    assert history["wall_time"].is_monotonic_increasing
+    assert manifest["timings"]["steps"] == cfg.total_steps
+
+
+def test_a_ppo_policy_is_evaluated_with_its_saved_normalisation(ppo_run):
+    cfg, folder, manifest = ppo_run
+    policy = load_policy(folder)
+    with np.load(folder / "normalization.npz") as z:
+        assert np.array_equal(policy.mean, z["mean"]) and np.array_equal(policy.var, z["var"])
+    assert not np.allclose(policy.mean, 0), "the statistics were learnt, not left at their start"
+    # the final evaluation re-simulates from the loaded policy and its statistics
+    env = make_env(cfg)
+    from quadlab.measure.rollout import run_episode
+    from quadlab.runs.config import EVAL_SEED_OFFSET
+
+    rollout, _ = run_episode(policy, env, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed)
+    recorded = manifest["final_evaluation"]["distance"]
+    assert rollout.x_position[-1] - rollout.x_position[0] + rollout.velocity[0] * rollout.dt == pytest.approx(
+        recorded, rel=1e-6, abs=1e-6)
+    # without the normalisation the same network acts differently
+    raw_action, _ = policy.policy.predict(env.reset(seed=0)[0].astype(np.float32), deterministic=True)
+    action, _ = policy.predict(env.reset(seed=0)[0])
+    assert not np.allclose(raw_action, action)
+    frame = evaluate(policy, env, episodes=1, seed=0)
+    assert np.isfinite(frame["distance"]).all()
+
+
+def test_a_ppo_result_loads_in_plain_sb3_with_its_normalisation(ppo_run):
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    cfg, folder, _ = ppo_run
+    policy = ActorCriticPolicy.load(str(folder / "policy.pt"), device="cpu")
+    venv = VecNormalize.load(str(folder / "vecnormalize.pkl"), DummyVecEnv([lambda: make_env(cfg)]))
+    venv.training, venv.norm_reward = False, False
+    obs = make_env(cfg).reset(seed=5)[0]
+    plain, _ = policy.predict(venv.normalize_obs(obs).astype(np.float32), deterministic=True)
+    ours, _ = load_policy(folder).predict(obs)
+    np.testing.assert_allclose(plain, ours, rtol=1e-6)
+
+
+def test_a_ppo_result_loaded_as_sac_is_refused_and_the_reverse(ppo_run, tmp_path):
+    from quadlab.runs import ppo, sac
+
+    _, folder, _ = ppo_run
+    with pytest.raises(ResultMismatch, match=r"was trained with ppo, not sac"):
+        load_policy(folder, algo="sac")
+    with pytest.raises(ResultMismatch, match=r"was trained with ppo, not sac"):
+        sac.load_policy(folder)
+    sac_cfg = RunConfig(gait="trot", seed=0).quick()
+    train_run(sac_cfg, tmp_path / "results", tmp_path / "cache", progress=False)
+    sac_folder = tmp_path / "results" / sac_cfg.run_id
+    with pytest.raises(ResultMismatch, match=r"was trained with sac, not ppo"):
+        load_policy(sac_folder, algo="ppo")
+    with pytest.raises(ResultMismatch, match=r"was trained with sac, not ppo"):
+        ppo.load_policy(sac_folder)
+    assert read_manifest(sac_folder)["learner"] == "sac"
+
+
+def test_a_manifest_whose_learner_does_not_match_its_config_is_refused(ppo_run, tmp_path):
+    import shutil
+
+    _, folder, _ = ppo_run
+    copy = tmp_path / folder.name
+    shutil.copytree(folder, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["learner"] = "sac"
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ResultMismatch, match="learner"):
+        verify_run(copy)
+
+
+class _Killed(Exception):
+    pass
+
+
+def test_a_ppo_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch):
+    """Killed right after each checkpoint and resumed, a PPO run ends with the same history and
+    policy, bit for bit, as the uninterrupted run (every environment's state, the normalisation
+    and the random generators are in the checkpoint)."""
+    from quadlab.runs import training
+
+    torch.set_num_threads(1)
+    cfg = dataclasses.replace(quick_ppo(gait="trot", seed=2), checkpoint_every=256)
+    train_run(cfg, tmp_path / "straight", tmp_path / "cache-straight", progress=False)
+    original = training.Checkpoints.save
+
+    def save_then_die(self, *args):
+        raise _Killed(original(self, *args))
+
+    monkeypatch.setattr(training.Checkpoints, "save", save_then_die)
+    for _ in range(2):
+        with pytest.raises(_Killed):
+            train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
+    monkeypatch.setattr(training.Checkpoints, "save", original)
+    manifest = train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
+    assert manifest["timings"]["resumed_from_steps"] == [256, 512]
+    straight, resumed = (tmp_path / name / cfg.run_id for name in ("straight", "resumed"))
+    pd.testing.assert_frame_equal(pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
+                                  pd.read_csv(resumed / "history.csv").drop(columns="wall_time"))
+    a, b = (load_policy(f) for f in (straight, resumed))
+    sa, sb = a.policy.state_dict(), b.policy.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert np.array_equal(a.mean, b.mean) and np.array_equal(a.var, b.var)
+
+
+def test_a_ppo_sweep_survives_sigkill_and_resumes(tmp_path):
+    grid = tmp_path / "grid.py"
+    grid.write_text("import dataclasses\nfrom quadlab import RunConfig\n"
+                    "CONFIGS = [dataclasses.replace(RunConfig(algo='ppo', gait=g, seed=0).quick(), total_steps=4096,"
+                    " checkpoint_every=512) for g in ('gallop', 'trot')]\n")
+    results, cache = tmp_path / "results", tmp_path / "cache"
+    cmd = [sys.executable, "-m", "quadlab.cli", "sweep", str(grid), "--results", str(results),
+           "--cache", str(cache), "--workers", "2", "--no-progress"]
+    env = {**os.environ, "QUADLAB_QUICK": "0"}
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=env)
+    deadline = time.time() + 240
+    try:
+        while time.time() < deadline and not list(cache.glob("checkpoints/*/latest.json")):
+            time.sleep(0.1)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert list(cache.glob("checkpoints/*/latest.json")), "no checkpoint was written before the kill"
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    from quadlab.runs.experiments import experiment_configs
+
+    configs = experiment_configs(str(grid), quick=False)
+    manifests = [verify_run(results / c.run_id) for c in configs]
+    assert any(m["timings"]["resumed_from_steps"] for m in manifests)
+    assert not list(results.glob(".*tmp*"))
+
+
+def test_cli_trains_ppo(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "quadlab.cli", "train", "--algo", "ppo", "--gait", "gallop", "--seed",
+                        "0", "--quick", "--results", str(tmp_path / "r"), "--cache", str(tmp_path / "c")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    run_id = json.loads(r.stdout)["run_id"]
+    assert run_id.startswith("ppo-gallop-v3-default-s0-")
+    verify_run(tmp_path / "r" / run_id)
