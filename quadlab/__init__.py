@@ -39,7 +39,19 @@ from quadlab.util.quick import is_quick, set_quick  # noqa: E402
 register_envs()
 
 __all__ = [
-    "ENV_ID", "GAITS", "OBSERVATION_LAYOUT", "GaitMap", "PlanarQuadrupedEnv", "RunConfig", "__version__",
-    "claims_table", "evaluate", "is_quick", "load_experiment", "make_gait", "register_envs", "set_quick",
+    "ENV_ID",
+    "GAITS",
+    "OBSERVATION_LAYOUT",
+    "GaitMap",
+    "PlanarQuadrupedEnv",
+    "RunConfig",
+    "__version__",
+    "claims_table",
+    "evaluate",
+    "is_quick",
+    "load_experiment",
+    "make_gait",
+    "register_envs",
+    "set_quick",
     "train_run",
 ]

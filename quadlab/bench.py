@@ -142,10 +142,16 @@ def _learn_worker(args: tuple[str, str, float, float, int]) -> dict:
         t = time.perf_counter()
         model.learn(cfg.eval_every, reset_num_timesteps=False, progress_bar=False)
         train_s += time.perf_counter() - t
-        rows += evaluate_policy_rows(impl.current_policy(model), eval_env, cfg, int(model.num_timesteps),
-                                     time.perf_counter() - start)
-    return {"algo": algo, "steps": int(model.num_timesteps), "train_s": train_s,
-            "wall_s": time.perf_counter() - start, "rows": rows}
+        rows += evaluate_policy_rows(
+            impl.current_policy(model), eval_env, cfg, int(model.num_timesteps), time.perf_counter() - start
+        )
+    return {
+        "algo": algo,
+        "steps": int(model.num_timesteps),
+        "train_s": train_s,
+        "wall_s": time.perf_counter() - start,
+        "rows": rows,
+    }
 
 
 def _first_reach(rows: list[dict], metres: float) -> tuple[float, float]:
@@ -156,8 +162,9 @@ def _first_reach(rows: list[dict], metres: float) -> tuple[float, float]:
     return (float(hit["wall"].iloc[0]), float(hit.index[0])) if len(hit) else (float("nan"), float("nan"))
 
 
-def bench_learn(seconds: float = 300.0, gait: str = "gallop", target_speed: float = 3.0, seed: int = 0,
-                metres: float = 100.0) -> dict:
+def bench_learn(
+    seconds: float = 300.0, gait: str = "gallop", target_speed: float = 3.0, seed: int = 0, metres: float = 100.0
+) -> dict:
     """SAC and PPO side by side for ``seconds`` each (one process each, at the same time)."""
     import math
     import multiprocessing as mp
@@ -170,9 +177,14 @@ def bench_learn(seconds: float = 300.0, gait: str = "gallop", target_speed: floa
     out: dict = {"gait": gait, "target_speed": target_speed, "seed": seed, "budget_s": seconds, "metres": metres}
     for algo, run in runs.items():
         reach_s, reach_steps = _first_reach(run["rows"], metres)
-        out[algo] = {"steps": run["steps"], "train_steps_per_s": run["steps"] / run["train_s"],
-                     "wall_s": run["wall_s"], "reach_s": reach_s, "reach_steps": reach_steps,
-                     "final_distance": float(sum(r["distance"] for r in run["rows"][-3:]) / min(3, len(run["rows"])))}
+        out[algo] = {
+            "steps": run["steps"],
+            "train_steps_per_s": run["steps"] / run["train_s"],
+            "wall_s": run["wall_s"],
+            "reach_s": reach_s,
+            "reach_steps": reach_steps,
+            "final_distance": float(sum(r["distance"] for r in run["rows"][-3:]) / min(3, len(run["rows"]))),
+        }
     out["ratio_ppo_over_sac_steps_per_s"] = out["ppo"]["train_steps_per_s"] / out["sac"]["train_steps_per_s"]
     if math.isnan(out["sac"]["reach_s"]):
         out["sac"]["reach_s_shipped"] = _shipped_reach(gait, target_speed, metres)
@@ -192,8 +204,9 @@ def _shipped_reach(gait: str, target_speed: float, metres: float) -> list[float]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m quadlab.bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m quadlab.bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="what", required=True)
     p_env = sub.add_parser("env", help="environment step versus raw MuJoCo stepping")
     p_env.add_argument("--steps", type=int, default=2000)
@@ -212,13 +225,20 @@ def main(argv: list[str] | None = None) -> int:
         result = bench_learn(args.seconds, args.gait, args.target_speed, args.seed)
         for algo in ("sac", "ppo"):
             r = result[algo]
-            reach = (f"{r['reach_s'] / 60:.1f} min ({r['reach_steps']:,.0f} steps)" if r["reach_s"] == r["reach_s"]
-                     else f"not within {args.seconds:.0f} s")
-            print(f"{algo}: {r['train_steps_per_s']:7.0f} steps/s of training, {r['steps']:,} steps, "
-                  f"last distance {r['final_distance']:.1f} m, first 100 m: {reach}")
+            reach = (
+                f"{r['reach_s'] / 60:.1f} min ({r['reach_steps']:,.0f} steps)"
+                if r["reach_s"] == r["reach_s"]
+                else f"not within {args.seconds:.0f} s"
+            )
+            print(
+                f"{algo}: {r['train_steps_per_s']:7.0f} steps/s of training, {r['steps']:,} steps, "
+                f"last distance {r['final_distance']:.1f} m, first 100 m: {reach}"
+            )
         if "reach_s_shipped" in result["sac"]:
-            print("sac, shipped runs of this condition, first 100 m at (min):",
-                  [round(s / 60, 1) for s in result["sac"]["reach_s_shipped"]])
+            print(
+                "sac, shipped runs of this condition, first 100 m at (min):",
+                [round(s / 60, 1) for s in result["sac"]["reach_s_shipped"]],
+            )
         print(f"ratio PPO / SAC steps/s: {result['ratio_ppo_over_sac_steps_per_s']:.1f}")
         print(json.dumps(result, indent=2))
         return 0

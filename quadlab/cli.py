@@ -26,8 +26,9 @@ VIDEO_CODECS = {".mp4": "h264", ".webm": "vp9", ".gif": "gif"}
 
 def _add_results(p: argparse.ArgumentParser) -> None:
     p.add_argument("--results", default="results", type=Path, help="results folder (default: results)")
-    p.add_argument("--cache", default=None, type=Path,
-                   help="checkpoint cache (default: $QUADLAB_CACHE or ~/.cache/quadlab)")
+    p.add_argument(
+        "--cache", default=None, type=Path, help="checkpoint cache (default: $QUADLAB_CACHE or ~/.cache/quadlab)"
+    )
 
 
 def _add_quick(p: argparse.ArgumentParser) -> None:
@@ -39,17 +40,25 @@ def _choice(kind: str, allowed):
         if value not in allowed:
             raise argparse.ArgumentTypeError(f"unknown {kind} {value!r}; allowed: {', '.join(allowed)}")
         return value
+
     return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="quadlab", description="Gait mode specification and trot-gallop "
-                                     "energetics of a planar quadruped with SAC (Chai & Hayashibe, EMBC 2021).")
+    parser = argparse.ArgumentParser(
+        prog="quadlab",
+        description="Gait mode specification and trot-gallop "
+        "energetics of a planar quadruped with SAC (Chai & Hayashibe, EMBC 2021).",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train", help="train one run from flags")
-    p.add_argument("--algo", type=_choice("learner", ALGOS), default="sac",
-                   help="sac (the paper's learner, default) or ppo (many environments, minutes per run)")
+    p.add_argument(
+        "--algo",
+        type=_choice("learner", ALGOS),
+        default="sac",
+        help="sac (the paper's learner, default) or ppo (many environments, minutes per run)",
+    )
     p.add_argument("--gait", type=_choice("gait", GAITS), default="gallop")
     p.add_argument("--target-speed", type=float, default=3.0)
     p.add_argument("--springs", type=_choice("spring condition", sorted(SPRING_CONDITIONS)), default="default")
@@ -66,8 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run every missing run of an experiment (resumable)")
     p.add_argument("experiment", help="gait-spec, trot-gallop, springs, paper, or a .yaml/.py grid file")
     _add_quick(p)
-    p.add_argument("--workers", type=int, default=None,
-                   help="parallel runs (default: one per core; more than the cores is slower)")
+    p.add_argument(
+        "--workers", type=int, default=None, help="parallel runs (default: one per core; more than the cores is slower)"
+    )
     p.add_argument("--backend", type=_choice("backend", ("local", "ray")), default="local")
     p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
     p.add_argument("--no-progress", action="store_true")
@@ -117,8 +127,10 @@ def _status_summary(table, workers: int | None = None) -> str:
     steps = float(table["steps"].sum())
     wall_h = float(table["wall_min"].sum()) / 60
     total = float(table["total_steps"].sum())
-    lines.append(f"steps trained: {steps:,.0f} of {total:,.0f} ({100 * steps / total:.0f} %)"
-                 + (f" in {wall_h:.1f} run-hours, {steps / (wall_h * 3600):.0f} steps/s per run" if wall_h else ""))
+    lines.append(
+        f"steps trained: {steps:,.0f} of {total:,.0f} ({100 * steps / total:.0f} %)"
+        + (f" in {wall_h:.1f} run-hours, {steps / (wall_h * 3600):.0f} steps/s per run" if wall_h else "")
+    )
     done = table[table["state"] == "done"]
     if len(done):
         lines.append(f"finished runs: median {done['wall_min'].median():.0f} min each")
@@ -126,8 +138,9 @@ def _status_summary(table, workers: int | None = None) -> str:
     if wall_h and left > 0:
         workers = workers or default_workers()
         hours = left / (steps / (wall_h * 3600) * workers) / 3600
-        lines.append(f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at that rate "
-                     f"with {workers} runs at a time")
+        lines.append(
+            f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at that rate with {workers} runs at a time"
+        )
     return "\n".join(lines)
 
 
@@ -170,8 +183,9 @@ def _check_args(args) -> None:
             raise ValueError(f"-o {args.output}: {_nearest_existing(args.output.parent)} is a file, not a folder")
         suffix = args.output.suffix.lower()
         if suffix not in VIDEO_CODECS:
-            raise ValueError(f"-o {args.output}: {f'unknown video format {suffix!r}' if suffix else 'no suffix'}; "
-                             f"allowed: {allowed}")
+            raise ValueError(
+                f"-o {args.output}: {f'unknown video format {suffix!r}' if suffix else 'no suffix'}; allowed: {allowed}"
+            )
         integer("--steps", args.steps)
         for name, value in zip(("W", "H"), args.size):
             integer(f"--size {name}", value)
@@ -212,12 +226,27 @@ def _dispatch(args) -> int:
         from quadlab.runs.config import RunConfig
         from quadlab.runs.training import train_run
 
-        overrides = {k: v for k, v in {"total_steps": args.steps, "eval_every": args.eval_every,
-                                       "eval_episodes": args.eval_episodes}.items() if v is not None}
-        cfg = RunConfig(algo=args.algo, gait=args.gait, target_speed=args.target_speed, springs=args.springs,
-                        stiffness_scale=args.stiffness_scale, damping_scale=args.damping_scale,
-                        gait_delay=args.gait_delay, seed=args.seed)
+        overrides = {
+            k: v
+            for k, v in {
+                "total_steps": args.steps,
+                "eval_every": args.eval_every,
+                "eval_episodes": args.eval_episodes,
+            }.items()
+            if v is not None
+        }
+        cfg = RunConfig(
+            algo=args.algo,
+            gait=args.gait,
+            target_speed=args.target_speed,
+            springs=args.springs,
+            stiffness_scale=args.stiffness_scale,
+            damping_scale=args.damping_scale,
+            gait_delay=args.gait_delay,
+            seed=args.seed,
+        )
         from quadlab.util.quick import is_quick
+
         if args.quick or is_quick():
             cfg = cfg.quick()
         if "total_steps" in overrides and "eval_every" not in overrides:
@@ -235,12 +264,19 @@ def _dispatch(args) -> int:
         # Time-stamped lines, so the sweep's log also gives its wall time across restarts.
         configs = _configs(args)
         print(f"{timestamp()} {args.experiment}: {len(configs)} runs -> {args.results}", flush=True)
-        done = sweep(configs, args.results, args.cache, workers=args.workers, backend=args.backend,
-                     address=args.address, progress=not args.no_progress,
-                     on_done=lambda m: print(f"{timestamp()} done {m['run_id']} in "
-                                             f"{m['timings']['train_wall_s']:.0f} s", flush=True))
-        print(f"{timestamp()} {len(done)} runs trained, {len(configs) - len(done)} were already complete",
-              flush=True)
+        done = sweep(
+            configs,
+            args.results,
+            args.cache,
+            workers=args.workers,
+            backend=args.backend,
+            address=args.address,
+            progress=not args.no_progress,
+            on_done=lambda m: print(
+                f"{timestamp()} done {m['run_id']} in {m['timings']['train_wall_s']:.0f} s", flush=True
+            ),
+        )
+        print(f"{timestamp()} {len(done)} runs trained, {len(configs) - len(done)} were already complete", flush=True)
         return 0
     if args.command == "status":
         import pandas as pd
@@ -285,8 +321,7 @@ def _dispatch(args) -> int:
     if args.command == "figures":
         from quadlab.analysis.plots import experiment_figures
 
-        paths = experiment_figures(args.experiment, args.results, args.output,
-                                   quick=True if args.quick else None)
+        paths = experiment_figures(args.experiment, args.results, args.output, quick=True if args.quick else None)
         for p in paths:
             print(p)
         return 0

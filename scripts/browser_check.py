@@ -47,7 +47,6 @@ WINDOW = (1280, 900)
 MAX_SCREENSHOT_HEIGHT = 12000
 
 
-
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
     def log_message(self, format, *args):  # noqa: A002 - signature fixed by the base class
         pass
@@ -105,10 +104,18 @@ def make_driver(profile: Path):
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
     for arg in (
-        "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
-        "--no-first-run", "--disable-background-networking", "--disable-component-update",
-        "--disable-sync", "--disable-dev-shm-usage", "--mute-audio",
-        f"--window-size={WINDOW[0]},{WINDOW[1]}", f"--user-data-dir={profile}",
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-dev-shm-usage",
+        "--mute-audio",
+        f"--window-size={WINDOW[0]},{WINDOW[1]}",
+        f"--user-data-dir={profile}",
     ):
         options.add_argument(arg)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
@@ -221,11 +228,14 @@ def check_link(url: str, cache: dict[str, str | None]) -> str | None:
 
 def full_page_screenshot(driver, path: Path) -> None:
     height = driver.execute_script(
-        "return Math.max(document.body.scrollHeight, document.documentElement.scrollHeight);")
+        "return Math.max(document.body.scrollHeight, document.documentElement.scrollHeight);"
+    )
     height = int(min(max(height, WINDOW[1]), MAX_SCREENSHOT_HEIGHT))
     try:
-        driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", {
-            "width": WINDOW[0], "height": height, "deviceScaleFactor": 1, "mobile": False})
+        driver.execute_cdp_cmd(
+            "Emulation.setDeviceMetricsOverride",
+            {"width": WINDOW[0], "height": height, "deviceScaleFactor": 1, "mobile": False},
+        )
         driver.save_screenshot(str(path))
     finally:
         driver.execute_cdp_cmd("Emulation.clearDeviceMetricsOverride", {})
@@ -241,7 +251,8 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
     try:
         driver.get(url)
         WebDriverWait(driver, PAGE_LOAD_TIMEOUT_S).until(
-            lambda d: d.execute_script("return document.readyState") == "complete")
+            lambda d: d.execute_script("return document.readyState") == "complete"
+        )
     except (TimeoutException, WebDriverException) as err:
         return [f"page did not load within {PAGE_LOAD_TIMEOUT_S} s: {str(err).splitlines()[0]}"]
     time.sleep(1.0)  # let deferred scripts run and report
@@ -252,13 +263,14 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
             failures.append(f"image did not load: {short(img['src'])}")
     videos = driver.execute_async_script(_VIDEOS_JS, MEDIA_TIMEOUT_S)
     for vid in videos:
-        print(f"    video {short(vid['src'])}: readyState {vid['readyState']}"
-              + (f", error {vid['error']}" if vid["error"] else ""))
+        print(
+            f"    video {short(vid['src'])}: readyState {vid['readyState']}"
+            + (f", error {vid['error']}" if vid["error"] else "")
+        )
         if vid["error"]:
             failures.append(f"video error ({vid['error']}): {short(vid['src'])}")
         elif vid["readyState"] < 1:
-            failures.append(f"video did not load metadata within {MEDIA_TIMEOUT_S} s: "
-                            f"{short(vid['src'])}")
+            failures.append(f"video did not load metadata within {MEDIA_TIMEOUT_S} s: {short(vid['src'])}")
     for text in driver.execute_script(_ERROR_OUTPUTS_JS):
         failures.append(f"error output in page: {text!r}")
 
@@ -280,8 +292,13 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
         if not widgets["rendered"]:
             failures.append(f"{widgets['views']} widget views, none rendered by the widget manager")
 
-    links = sorted({urllib.parse.urldefrag(u)[0] for u in driver.execute_script(_LINKS_JS)
-                    if urllib.parse.urlsplit(u).netloc == site})
+    links = sorted(
+        {
+            urllib.parse.urldefrag(u)[0]
+            for u in driver.execute_script(_LINKS_JS)
+            if urllib.parse.urlsplit(u).netloc == site
+        }
+    )
     for link in links:
         reason = check_link(link, link_cache)
         if reason:
@@ -300,33 +317,41 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
     except WebDriverException as err:
         print(f"    (no screenshot: {str(err).splitlines()[0]})")
     status = "ok" if not failures else "FAIL"
-    print(f"{status:4} {page}: {len(images)} images, {len(videos)} videos, "
-          f"{math['rendered']}/{math['math']} math typeset, {widgets['views']} widget views, "
-          f"{len(links)} same-site links, {errors} console errors")
+    print(
+        f"{status:4} {page}: {len(images)} images, {len(videos)} videos, "
+        f"{math['rendered']}/{math['math']} math typeset, {widgets['views']} widget views, "
+        f"{len(links)} same-site links, {errors} console errors"
+    )
     return failures
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("html_dir", nargs="?", default="_build/html", type=Path)
-    parser.add_argument("--page", action="append", default=[],
-                        help="page to check, relative to html_dir (repeatable; default: all "
-                             "top-level book/*.html pages, which must include every toc entry)")
-    parser.add_argument("--screenshots", type=Path, default=None,
-                        help="folder for PNG screenshots (default: <html_dir>/../screenshots)")
+    parser.add_argument(
+        "--page",
+        action="append",
+        default=[],
+        help="page to check, relative to html_dir (repeatable; default: all "
+        "top-level book/*.html pages, which must include every toc entry)",
+    )
+    parser.add_argument(
+        "--screenshots", type=Path, default=None, help="folder for PNG screenshots (default: <html_dir>/../screenshots)"
+    )
     args = parser.parse_args(argv)
 
     html_dir: Path = args.html_dir.resolve()
     if not (html_dir / "index.html").exists():
-        print(f"error: {html_dir} has no index.html; build the book first (make book)",
-              file=sys.stderr)
+        print(f"error: {html_dir} has no index.html; build the book first (make book)", file=sys.stderr)
         return 2
     for binary, package in ((CHROMIUM, "chromium"), (CHROMEDRIVER, "chromium-driver")):
         if not Path(binary).exists():
-            print(f"error: {binary} is missing; install the Debian packages with\n"
-                  f"  apt-get install -y chromium chromium-driver\n"
-                  f"(make browser-check does this), missing package: {package}",
-                  file=sys.stderr)
+            print(
+                f"error: {binary} is missing; install the Debian packages with\n"
+                f"  apt-get install -y chromium chromium-driver\n"
+                f"(make browser-check does this), missing package: {package}",
+                file=sys.stderr,
+            )
             return 2
     try:
         import selenium  # noqa: F401
@@ -359,8 +384,10 @@ def main(argv: list[str] | None = None) -> int:
         except WebDriverException as err:
             print(f"error: could not start Chromium through chromedriver: {err}", file=sys.stderr)
             return 2
-        print(f"serving {html_dir} at {base}; checking {len(pages)} pages "
-              f"(Chromium {driver.capabilities.get('browserVersion', '?')})")
+        print(
+            f"serving {html_dir} at {base}; checking {len(pages)} pages "
+            f"(Chromium {driver.capabilities.get('browserVersion', '?')})"
+        )
         link_cache: dict[str, str | None] = {}
         for page in pages:
             page_failures = check_page(driver, base, page, shots, link_cache)

@@ -37,18 +37,29 @@ STAMP = VENDOR / "assets.json"
 #: which of its files go where under VENDOR (a member prefix -> a target folder).
 PACKAGES: list[dict] = [
     {
-        "name": "mathjax", "version": "3.2.2", "license": "Apache-2.0",
+        "name": "mathjax",
+        "version": "3.2.2",
+        "license": "Apache-2.0",
         "integrity": "sha512-Bt+SSVU8eBG27zChVewOicYs7Xsdt40qm4+UpHyX7k0/O9NliPc+x77k1/FEsPsjKPZGJvtRZM1vO+geW0OhGw==",
         "target": "mathjax",
         # The combined component Sphinx loads, plus what it loads on demand: TeX
         # extensions, CHTML fonts, the menu and the accessibility tools.
-        "keep": ["package/LICENSE", "package/es5/tex-mml-chtml.js", "package/es5/input/",
-                 "package/es5/output/chtml/", "package/es5/ui/", "package/es5/a11y/", "package/es5/sre/",
-                 "package/es5/adaptors/"],
+        "keep": [
+            "package/LICENSE",
+            "package/es5/tex-mml-chtml.js",
+            "package/es5/input/",
+            "package/es5/output/chtml/",
+            "package/es5/ui/",
+            "package/es5/a11y/",
+            "package/es5/sre/",
+            "package/es5/adaptors/",
+        ],
         "strip": "package/es5/",
     },
     {
-        "name": "requirejs", "version": "2.3.7", "license": "MIT",
+        "name": "requirejs",
+        "version": "2.3.7",
+        "license": "MIT",
         "integrity": "sha512-DouTG8T1WanGok6Qjg2SXuCMzszOo0eHeH9hDZ5Y4x8Je+9JB38HdTLT4/VA8OaUhBa0JPVHJ0pyBkM1z+pDsw==",
         "target": "requirejs",
         "keep": ["package/require.js", "package/package.json"],
@@ -56,13 +67,22 @@ PACKAGES: list[dict] = [
     },
     {
         # The release that goes with the pinned ipywidgets 8.1.9 (myst-nb's default is 1.0.6).
-        "name": "@jupyter-widgets/html-manager", "version": "1.0.15", "license": "BSD-3-Clause",
+        "name": "@jupyter-widgets/html-manager",
+        "version": "1.0.15",
+        "license": "BSD-3-Clause",
         "integrity": "sha512-5thBIV6ymNgmPVOHvzx+gGy8ZSKmSazhtGw4/c4xJDVzRhG9PTeQsRjF3FUTopvFi//SABeNz1yp47bCrJ3CQA==",
         "target": "html-manager",
         # The AMD bundle (the widget models and views built in) and the icon fonts it
         # references next to itself.
-        "keep": ["package/dist/embed-amd.js", "package/dist/*.woff2", "package/dist/*.woff",
-                 "package/dist/*.ttf", "package/dist/*.eot", "package/dist/*.svg", "package/package.json"],
+        "keep": [
+            "package/dist/embed-amd.js",
+            "package/dist/*.woff2",
+            "package/dist/*.woff",
+            "package/dist/*.ttf",
+            "package/dist/*.eot",
+            "package/dist/*.svg",
+            "package/package.json",
+        ],
         "strip": "package/dist/",
     },
 ]
@@ -122,7 +142,7 @@ def _kept(member: str, patterns: list[str]) -> bool:
     for pattern in patterns:
         if "*" in pattern:
             folder, _, suffix = pattern.partition("*")
-            if member.startswith(folder) and "/" not in member[len(folder):] and member.endswith(suffix):
+            if member.startswith(folder) and "/" not in member[len(folder) :] and member.endswith(suffix):
                 return True
         elif (pattern.endswith("/") and member.startswith(pattern)) or member == pattern:
             return True
@@ -136,7 +156,7 @@ def unpack(pkg: dict, data: bytes, into: Path) -> int:
         for member in tar.getmembers():
             if not member.isfile() or not _kept(member.name, pkg["keep"]):
                 continue
-            rel = member.name[len(pkg["strip"]):] if member.name.startswith(pkg["strip"]) else Path(member.name).name
+            rel = member.name[len(pkg["strip"]) :] if member.name.startswith(pkg["strip"]) else Path(member.name).name
             if ".." in Path(rel).parts:
                 raise SystemExit(f"fetch_web_assets: refusing member {member.name!r} of {pkg['name']}")
             out = into / pkg["target"] / rel
@@ -168,8 +188,9 @@ def fetch() -> None:
         for pkg in PACKAGES:
             n = unpack(pkg, tarball(pkg), staging)
             print(f"fetch_web_assets: {pkg['name']}@{pkg['version']} ({pkg['license']}): {n} files")
-        (staging / "assets.json").write_text(json.dumps({"packages": wanted(), "source": "registry.npmjs.org"},
-                                                        indent=2) + "\n")
+        (staging / "assets.json").write_text(
+            json.dumps({"packages": wanted(), "source": "registry.npmjs.org"}, indent=2) + "\n"
+        )
         if VENDOR.exists():
             shutil.rmtree(VENDOR)
         staging.rename(VENDOR)

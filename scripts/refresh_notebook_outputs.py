@@ -56,17 +56,24 @@ def text_outputs(outputs: list, where: str) -> list:
             dropped = sorted(set(out["data"]) - {"text/plain"})
             if dropped:
                 print(f"warning: {where}: dropping {dropped} from a checked cell's result", file=sys.stderr)
-            kept.append(nbformat.v4.new_output(
-                "execute_result", data={"text/plain": out["data"]["text/plain"]},
-                execution_count=out.get("execution_count")))
+            kept.append(
+                nbformat.v4.new_output(
+                    "execute_result",
+                    data={"text/plain": out["data"]["text/plain"]},
+                    execution_count=out.get("execution_count"),
+                )
+            )
         else:
-            print(f"warning: {where}: dropping a {kind} output ({sorted(out.get('data', {}))}) from a "
-                  f"checked cell; nbval will compare it against nothing, keep checked cells to print()",
-                  file=sys.stderr)
+            print(
+                f"warning: {where}: dropping a {kind} output ({sorted(out.get('data', {}))}) from a "
+                f"checked cell; nbval will compare it against nothing, keep checked cells to print()",
+                file=sys.stderr,
+            )
     size = sum(len(o.get("text", "")) + len(o.get("data", {}).get("text/plain", "")) for o in kept)
     if size > MAX_REFERENCE_CHARS:
-        raise SystemExit(f"error: {where}: the checked cell prints {size} characters "
-                         f"(limit {MAX_REFERENCE_CHARS}); print less")
+        raise SystemExit(
+            f"error: {where}: the checked cell prints {size} characters (limit {MAX_REFERENCE_CHARS}); print less"
+        )
     return kept
 
 
@@ -77,7 +84,10 @@ def refresh(path: Path, timeout: int = 900) -> tuple[int, float]:
     executed = copy.deepcopy(original)
     start = time.perf_counter()
     client = NotebookClient(
-        executed, timeout=timeout, kernel_name="python3", allow_errors=False,
+        executed,
+        timeout=timeout,
+        kernel_name="python3",
+        allow_errors=False,
         record_timing=False,  # widget state lands in the executed copy, which is not saved
         resources={"metadata": {"path": str(path.parent.resolve())}},
     )

@@ -14,8 +14,15 @@ from quadlab.runs.config import RunConfig
 
 STEPS = np.arange(1000, 40_001, 1000)
 METRICS = ("distance", "energy_index", "energy_per_metre", "cost_of_transport")
-PAPER_CONDITIONS = ("none-v3-default", "gallop-v3-default", "trot-v3-default", "gallop-v5-default",
-                    "trot-v5-default", "gallop-v3-min", "gallop-v3-max")
+PAPER_CONDITIONS = (
+    "none-v3-default",
+    "gallop-v3-default",
+    "trot-v3-default",
+    "gallop-v5-default",
+    "trot-v5-default",
+    "gallop-v3-min",
+    "gallop-v3-max",
+)
 
 
 def rising(final: float, tau: float):
@@ -23,8 +30,9 @@ def rising(final: float, tau: float):
     return lambda t, seed: final * (1 - np.exp(-t / tau))
 
 
-def make_history(curves: dict, seeds=(0, 1, 2), episodes: int = 3, noise: float = 0.0,
-                 steps=STEPS, rng_seed: int = 0) -> pd.DataFrame:
+def make_history(
+    curves: dict, seeds=(0, 1, 2), episodes: int = 3, noise: float = 0.0, steps=STEPS, rng_seed: int = 0
+) -> pd.DataFrame:
     """A tidy history like load_history's. ``curves`` maps a condition to a function
     ``(timesteps, seed) -> value`` (used for every metric) or to a dict metric -> function."""
     rng = np.random.default_rng(rng_seed)
@@ -37,9 +45,18 @@ def make_history(curves: dict, seeds=(0, 1, 2), episodes: int = 3, noise: float 
             values = {m: f(np.asarray(steps, dtype=float), seed) for m, f in fns.items()}
             for i, t in enumerate(steps):
                 for k in range(episodes):
-                    row = {"run_id": run_id, "condition": cond, "gait": gait, "target_speed": float(speed[1:]),
-                           "springs": springs, "seed": seed, "timesteps": int(t), "wall_time": float(t),
-                           "episode": k, "eval_seed": 1000 * seed + k}
+                    row = {
+                        "run_id": run_id,
+                        "condition": cond,
+                        "gait": gait,
+                        "target_speed": float(speed[1:]),
+                        "springs": springs,
+                        "seed": seed,
+                        "timesteps": int(t),
+                        "wall_time": float(t),
+                        "episode": k,
+                        "eval_seed": 1000 * seed + k,
+                    }
                     for m in METRICS:
                         base = values[m][i] if m in values else 0.0
                         row[m] = base + noise * rng.standard_normal()
@@ -70,8 +87,8 @@ def test_learning_curves_mean_std_and_band_across_seeds():
     assert list(lc.columns) == ["condition", "timesteps", "mean", "std", "lo", "hi", "n_seeds"]
     first = lc.iloc[0]
     assert first["timesteps"] == 1000 and first["n_seeds"] == 3
-    assert first["mean"] == pytest.approx(1.0 + 2.0)   # seeds add 0, 2, 4
-    assert first["std"] == pytest.approx(2.0)          # sample std of 0, 2, 4
+    assert first["mean"] == pytest.approx(1.0 + 2.0)  # seeds add 0, 2, 4
+    assert first["std"] == pytest.approx(2.0)  # sample std of 0, 2, 4
     assert first["lo"] == pytest.approx(1.0) and first["hi"] == pytest.approx(5.0)
 
 
@@ -100,8 +117,7 @@ def test_final_values_keep_episode_rows_of_the_last_window():
 
 
 def test_faster_condition_has_larger_auc_and_fewer_steps_to_90():
-    h = make_history({"gallop-v3-default": rising(100, 2000), "none-v3-default": rising(100, 12_000)},
-                     noise=1.0)
+    h = make_history({"gallop-v3-default": rising(100, 2000), "none-v3-default": rising(100, 12_000)}, noise=1.0)
     conv = A.convergence(h, "distance")
     fast = conv[conv["condition"] == "gallop-v3-default"]
     slow = conv[conv["condition"] == "none-v3-default"]
@@ -132,7 +148,7 @@ def test_steps_to_fraction_uses_the_improvement_when_final_is_not_positive():
     # a falling curve (an energy) approaches its final value from above
     e = np.linspace(100.0, 10.0, 10)
     assert A.steps_to_fraction(t, e, final=10.0, smooth=1) == 1000.0  # 100 - 0.9 * 90 = 19
-    assert A.steps_to_fraction(t, e, final=20.0, smooth=1) == 900.0   # 100 - 0.9 * 80 = 28
+    assert A.steps_to_fraction(t, e, final=20.0, smooth=1) == 900.0  # 100 - 0.9 * 80 = 28
 
 
 def test_convergence_summary_has_a_ci_across_seeds():
@@ -182,8 +198,13 @@ def test_bootstrap_diff_of_two_samples():
 
 def episodes_frame(run_means, episodes: int = 10, spread: float = 1.0, seed: int = 0, prefix: str = "r"):
     rng = np.random.default_rng(seed)
-    return pd.DataFrame([{"run_id": f"{prefix}{i}", "episode": k, "value": m + spread * rng.standard_normal()}
-                         for i, m in enumerate(run_means) for k in range(episodes)])
+    return pd.DataFrame(
+        [
+            {"run_id": f"{prefix}{i}", "episode": k, "value": m + spread * rng.standard_normal()}
+            for i, m in enumerate(run_means)
+            for k in range(episodes)
+        ]
+    )
 
 
 def test_hierarchical_bootstrap_on_identical_groups_is_centred_on_zero():
@@ -255,19 +276,33 @@ def paper_history(direction: int, seed_spread: float = 0.5, rng_seed: int = 0) -
     """Every paper condition; ``direction=+1`` makes every claim clearly true, -1 clearly false,
     0 makes all conditions equal."""
     d = direction
-    dist_final = {"none-v3-default": 100, "gallop-v3-default": 100, "trot-v3-default": 100 + 10 * d,
-                  "gallop-v5-default": 160 + 10 * d, "trot-v5-default": 160,
-                  "gallop-v3-min": 100 - 10 * d, "gallop-v3-max": 100 + 10 * d}
+    dist_final = {
+        "none-v3-default": 100,
+        "gallop-v3-default": 100,
+        "trot-v3-default": 100 + 10 * d,
+        "gallop-v5-default": 160 + 10 * d,
+        "trot-v5-default": 160,
+        "gallop-v3-min": 100 - 10 * d,
+        "gallop-v3-max": 100 + 10 * d,
+    }
     tau = {c: 2000 if (c != "none-v3-default" or d == 0) else 2000 + 8000 * d for c in dist_final}
     if d < 0:
         tau = {c: 10_000 for c in dist_final} | {"none-v3-default": 2000}
-    energy = {"none-v3-default": 50, "gallop-v3-default": 50, "trot-v3-default": 50 + 10 * d,
-              "gallop-v5-default": 60, "trot-v5-default": 60 + 10 * d,
-              "gallop-v3-min": 50 + 10 * d, "gallop-v3-max": 50 - 10 * d}
+    energy = {
+        "none-v3-default": 50,
+        "gallop-v3-default": 50,
+        "trot-v3-default": 50 + 10 * d,
+        "gallop-v5-default": 60,
+        "trot-v5-default": 60 + 10 * d,
+        "gallop-v3-min": 50 + 10 * d,
+        "gallop-v3-max": 50 - 10 * d,
+    }
 
     def spec(c):
-        return {"distance": lambda t, s: (dist_final[c] + seed_spread * (s - 1)) * (1 - np.exp(-t / tau[c])),
-                **{m: constant(energy[c], seed_spread) for m in METRICS[1:]}}
+        return {
+            "distance": lambda t, s: (dist_final[c] + seed_spread * (s - 1)) * (1 - np.exp(-t / tau[c])),
+            **{m: constant(energy[c], seed_spread) for m in METRICS[1:]},
+        }
 
     return make_history({c: spec(c) for c in PAPER_CONDITIONS}, noise=0.5, rng_seed=rng_seed)
 
@@ -275,8 +310,9 @@ def paper_history(direction: int, seed_spread: float = 0.5, rng_seed: int = 0) -
 def test_clearly_true_claims_are_confirmed():
     claims = A.claims_table(paper_history(+1), n_boot=2000)
     assert list(claims.columns[:3]) == ["claim", "experiment", "metric"]
-    assert {"comparison", "expected_sign", "effect", "ci_lo", "ci_hi", "n_runs_a", "n_runs_b",
-            "verdict"} <= set(claims.columns)
+    assert {"comparison", "expected_sign", "effect", "ci_lo", "ci_hi", "n_runs_a", "n_runs_b", "verdict"} <= set(
+        claims.columns
+    )
     assert (claims["verdict"] == "confirmed").all(), claims[["comparison", "metric", "verdict"]]
     assert (claims[["n_runs_a", "n_runs_b"]] == 3).all().all()
     assert len(claims) == 4 + 2 + 6 + 3 + 3
@@ -340,10 +376,21 @@ ROTARY = cyclic_contacts({"LF": (0, 4), "RF": (2, 4), "LH": (5, 4), "RH": (7, 4)
 def fake_rollout(contacts: np.ndarray, speed: float = 2.0) -> Rollout:
     n = len(contacts)
     return Rollout(
-        velocity=np.full(n, speed), x_position=np.arange(n) * speed * 0.05, torso_height=np.full(n, 0.5),
-        ctrl=np.zeros((n, 12)), torque=np.zeros((n, 12)), joint_power=np.ones((n, 12)),
-        foot_contact=contacts, foot_force=contacts * 100.0, reward=np.zeros(n), dt=0.05,
-        target_speed=3.0, energy_weight=0.1, mass=52.04, gear=np.ones(12))
+        velocity=np.full(n, speed),
+        x_position=np.arange(n) * speed * 0.05,
+        torso_height=np.full(n, 0.5),
+        ctrl=np.zeros((n, 12)),
+        torque=np.zeros((n, 12)),
+        joint_power=np.ones((n, 12)),
+        foot_contact=contacts,
+        foot_force=contacts * 100.0,
+        reward=np.zeros(n),
+        dt=0.05,
+        target_speed=3.0,
+        energy_weight=0.1,
+        mass=52.04,
+        gear=np.ones(12),
+    )
 
 
 def test_synthetic_contact_patterns_have_the_expected_labels():
@@ -371,8 +418,13 @@ def test_gait_claims_from_rollouts():
 
 def test_gait_table_majority_duty_factors_and_lags():
     cfg = RunConfig(gait="gallop", seed=4)
-    table = A.gait_table({cfg.run_id: [fake_rollout(BOUND), fake_rollout(BOUND), fake_rollout(TROT)],
-                          "trot-v3-default-s1-abcdef12": [fake_rollout(TROT)]}, [cfg])
+    table = A.gait_table(
+        {
+            cfg.run_id: [fake_rollout(BOUND), fake_rollout(BOUND), fake_rollout(TROT)],
+            "trot-v3-default-s1-abcdef12": [fake_rollout(TROT)],
+        },
+        [cfg],
+    )
     row = table.iloc[0]
     assert row["condition"] == "gallop-v3-default" and row["seed"] == 4
     assert row["labels"] == "bound, bound, trot-like" and row["majority"] == "bound"
@@ -389,8 +441,9 @@ def test_bootstrap_coverage_is_too_low_with_three_values_and_near_nominal_with_m
     assert 0.70 < three < 0.80
     assert 0.91 < many < 0.98
     assert A.bootstrap_coverage(3, groups=2, trials=1000, n_boot=500) < 0.9
-    assert A.bootstrap_coverage(3, trials=300, n_boot=200, seed=1) == \
-        A.bootstrap_coverage(3, trials=300, n_boot=200, seed=1)
+    assert A.bootstrap_coverage(3, trials=300, n_boot=200, seed=1) == A.bootstrap_coverage(
+        3, trials=300, n_boot=200, seed=1
+    )
     for bad in ({"n_values": 1}, {"n_values": 3, "groups": 3}, {"n_values": 3, "level": 1.0}):
         with pytest.raises(ValueError):
             A.bootstrap_coverage(**bad)

@@ -39,9 +39,9 @@ def _notebooks() -> list[Path]:
 
 def _book_sources() -> list[Path]:
     return sorted(
-        p for p in BOOK.rglob("*")
-        if p.suffix in SOURCE_SUFFIXES and ".ipynb_checkpoints" not in p.parts
-        and "_build" not in p.parts
+        p
+        for p in BOOK.rglob("*")
+        if p.suffix in SOURCE_SUFFIXES and ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts
     )
 
 
@@ -85,6 +85,7 @@ def _normalise(name: str) -> str:
 
 # ------------------------------------------------------------------ notebooks
 
+
 def test_there_are_notebooks():
     assert _notebooks(), "no notebooks under book/"
 
@@ -123,8 +124,10 @@ def test_notebook_committed_without_outputs(path):
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
     dirty = [
-        i for i, cell in enumerate(nb.cells)
-        if cell.cell_type == "code" and not _is_checked(cell)
+        i
+        for i, cell in enumerate(nb.cells)
+        if cell.cell_type == "code"
+        and not _is_checked(cell)
         and (cell.get("outputs") or cell.get("execution_count") is not None)
     ]
     assert not dirty, (
@@ -135,8 +138,11 @@ def test_notebook_committed_without_outputs(path):
     bad = {i: _reference_problems(cell) for i, cell in enumerate(nb.cells) if _is_checked(cell)}
     bad = {i: p for i, p in bad.items() if p}
     assert not bad, f"{path.name}: checked cells with outputs nbval should not compare: {bad}"
-    unrun = [i for i, cell in enumerate(nb.cells)
-             if _is_checked(cell) and cell.get("outputs") and cell.get("execution_count") is None]
+    unrun = [
+        i
+        for i, cell in enumerate(nb.cells)
+        if _is_checked(cell) and cell.get("outputs") and cell.get("execution_count") is None
+    ]
     assert not unrun, (
         f"{path.name}: checked cells {unrun} store outputs without an execution count; nbval "
         f"rejects that ('Unrun reference cell has outputs')"
@@ -163,8 +169,10 @@ def test_checked_cells_assert_their_result(path):
     book build compares nothing, so such a cell must also assert the value it prints."""
     nb = nbformat.read(path, as_version=4)
     unchecked = [
-        i for i, cell in enumerate(nb.cells)
-        if cell.cell_type == "code" and cell.source.lstrip().startswith("# NBVAL_CHECK_OUTPUT")
+        i
+        for i, cell in enumerate(nb.cells)
+        if cell.cell_type == "code"
+        and cell.source.lstrip().startswith("# NBVAL_CHECK_OUTPUT")
         and not re.search(r"^\s*assert\b", cell.source, re.MULTILINE)
     ]
     assert not unchecked, (
@@ -174,6 +182,7 @@ def test_checked_cells_assert_their_result(path):
 
 
 # ------------------------------------------------------------------ table of contents
+
 
 def test_toc_entries_exist():
     missing = []
@@ -192,12 +201,12 @@ def test_toc_has_no_duplicates():
 def test_every_chapter_is_in_toc():
     listed = {_stem(e) for e in _toc_entries()}
     unlisted = [
-        p.relative_to(ROOT).as_posix() for p in _book_sources()
+        p.relative_to(ROOT).as_posix()
+        for p in _book_sources()
         if p.name not in NOT_CHAPTERS and p.relative_to(ROOT).with_suffix("").as_posix() not in listed
     ]
     assert not unlisted, (
-        f"chapters under book/ missing from _toc.yml (only_build_toc_files would silently "
-        f"skip them): {unlisted}"
+        f"chapters under book/ missing from _toc.yml (only_build_toc_files would silently skip them): {unlisted}"
     )
 
 
@@ -210,6 +219,7 @@ def test_no_chapter_exists_twice():
 
 
 # ------------------------------------------------------------------ bibliography
+
 
 def _bib_keys() -> set[str]:
     from pybtex.database import parse_file
@@ -247,6 +257,7 @@ def test_the_paper_is_cited():
 
 
 # ------------------------------------------------------------------ versions
+
 
 def test_requirements_are_exact_pins():
     bad = [line for line in _requirement_lines() if not PIN.match(line)]

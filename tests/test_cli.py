@@ -58,6 +58,7 @@ def _edit_manifest(change):
     def edit(folder: Path) -> None:
         path = folder / "manifest.json"
         path.write_text(json.dumps(change(json.loads(path.read_text()))))
+
     return edit
 
 
@@ -119,16 +120,29 @@ def test_evaluate_and_video_name_a_run_folder_that_is_not_there(tmp_path, capsys
 
 def test_a_corrupt_manifest_through_the_real_command_prints_no_traceback(results):
     (results / RUN / "manifest.json").write_text("[1, 2]")
-    r = subprocess.run([sys.executable, "-m", "quadlab.cli", "evaluate", str(results / RUN)],
-                       capture_output=True, text=True, timeout=120, cwd=ROOT, env={**os.environ})
+    r = subprocess.run(
+        [sys.executable, "-m", "quadlab.cli", "evaluate", str(results / RUN)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+        env={**os.environ},
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines() == [f"quadlab evaluate: error: {results / RUN / 'manifest.json'} holds "
-                                             "a JSON array, not an object; it is not a quadlab manifest"]
+    assert r.stderr.strip().splitlines() == [
+        f"quadlab evaluate: error: {results / RUN / 'manifest.json'} holds "
+        "a JSON array, not an object; it is not a quadlab manifest"
+    ]
 
 
 def test_argparse_errors_keep_their_usage_line():
-    r = subprocess.run([sys.executable, "-m", "quadlab.cli", "evaluate", "somewhere", "--episodes", "abc"],
-                       capture_output=True, text=True, timeout=120, cwd=ROOT)
+    r = subprocess.run(
+        [sys.executable, "-m", "quadlab.cli", "evaluate", "somewhere", "--episodes", "abc"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.startswith("usage: quadlab evaluate")
     assert "argument --episodes: invalid int value: 'abc'" in r.stderr
@@ -185,18 +199,31 @@ def test_status_on_a_missing_results_folder_says_so_in_one_line(tmp_path, capsys
 # -- paths that are files where a folder is needed --------------------------------------
 
 
-@pytest.mark.parametrize("argv", [
-    ["train", "--results", "{file}"],
-    ["train", "--results", "{file}/inside"],
-    ["train", "--results", "{tmp}/trained", "--cache", "{file}"],
-    ["sweep", "springs", "--results", "{file}"],
-    ["status", "springs", "--results", "{file}"],
-    ["status", "springs", "--results", "{results}", "--cache", "{file}"],
-    ["figures", "springs", "--results", "{file}", "-o", "{tmp}/figs"],
-    ["figures", "springs", "--results", "{results}", "-o", "{file}"],
-    ["video", "{results}/" + RUN, "-o", "{file}/clip.mp4"],
-], ids=["train-results", "train-results-inside-a-file", "train-cache", "sweep-results", "status-results",
-        "status-cache", "figures-results", "figures-output", "video-output-inside-a-file"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["train", "--results", "{file}"],
+        ["train", "--results", "{file}/inside"],
+        ["train", "--results", "{tmp}/trained", "--cache", "{file}"],
+        ["sweep", "springs", "--results", "{file}"],
+        ["status", "springs", "--results", "{file}"],
+        ["status", "springs", "--results", "{results}", "--cache", "{file}"],
+        ["figures", "springs", "--results", "{file}", "-o", "{tmp}/figs"],
+        ["figures", "springs", "--results", "{results}", "-o", "{file}"],
+        ["video", "{results}/" + RUN, "-o", "{file}/clip.mp4"],
+    ],
+    ids=[
+        "train-results",
+        "train-results-inside-a-file",
+        "train-cache",
+        "sweep-results",
+        "status-results",
+        "status-cache",
+        "figures-results",
+        "figures-output",
+        "video-output-inside-a-file",
+    ],
+)
 def test_a_file_where_a_folder_is_needed_is_refused_before_any_work(results, tmp_path, capsys, argv):
     file = tmp_path / "a-file"
     file.write_text("not a folder")
@@ -214,18 +241,31 @@ def test_figures_on_a_missing_results_folder(tmp_path, capsys):
 # -- values out of range ----------------------------------------------------------------
 
 
-@pytest.mark.parametrize("option, words", [
-    (["-o", "{tmp}/clip.txt"], ["clip.txt", ".txt", ".mp4", ".webm", ".gif"]),
-    (["-o", "{tmp}/clip"], ["clip", "no suffix", ".mp4"]),
-    (["-o", "{tmp}"], ["is a folder", ".mp4"]),
-    (["-o", "{tmp}/clip.mp4", "--size", "0", "0"], ["--size", "positive integer", "got 0"]),
-    (["-o", "{tmp}/clip.mp4", "--size", "-64", "48"], ["--size", "positive integer", "got -64"]),
-    (["-o", "{tmp}/clip.mp4", "--size", "64", "0"], ["--size", "positive integer", "got 0"]),
-    (["-o", "{tmp}/clip.mp4", "--steps", "0"], ["--steps", "positive integer", "got 0"]),
-    (["-o", "{tmp}/clip.mp4", "--steps", "-3"], ["--steps", "positive integer", "got -3"]),
-    (["-o", "{tmp}/clip.mp4", "--seed", "-1"], ["--seed", "integer >= 0", "got -1"]),
-], ids=["txt", "no-suffix", "folder", "size-0-0", "size-negative", "height-0", "steps-0", "steps-negative",
-        "seed-negative"])
+@pytest.mark.parametrize(
+    "option, words",
+    [
+        (["-o", "{tmp}/clip.txt"], ["clip.txt", ".txt", ".mp4", ".webm", ".gif"]),
+        (["-o", "{tmp}/clip"], ["clip", "no suffix", ".mp4"]),
+        (["-o", "{tmp}"], ["is a folder", ".mp4"]),
+        (["-o", "{tmp}/clip.mp4", "--size", "0", "0"], ["--size", "positive integer", "got 0"]),
+        (["-o", "{tmp}/clip.mp4", "--size", "-64", "48"], ["--size", "positive integer", "got -64"]),
+        (["-o", "{tmp}/clip.mp4", "--size", "64", "0"], ["--size", "positive integer", "got 0"]),
+        (["-o", "{tmp}/clip.mp4", "--steps", "0"], ["--steps", "positive integer", "got 0"]),
+        (["-o", "{tmp}/clip.mp4", "--steps", "-3"], ["--steps", "positive integer", "got -3"]),
+        (["-o", "{tmp}/clip.mp4", "--seed", "-1"], ["--seed", "integer >= 0", "got -1"]),
+    ],
+    ids=[
+        "txt",
+        "no-suffix",
+        "folder",
+        "size-0-0",
+        "size-negative",
+        "height-0",
+        "steps-0",
+        "steps-negative",
+        "seed-negative",
+    ],
+)
 def test_video_refuses_bad_output_names_and_values(results, tmp_path, capsys, option, words):
     option = [o.format(tmp=tmp_path) for o in option]
     code, _, err = cli(capsys, "video", results / RUN, *option)
@@ -241,17 +281,29 @@ def test_video_writes_a_gif(results, tmp_path, capsys):
     assert not list(tmp_path.glob(".*tmp*")), "no temporary file is left behind"
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["evaluate", "{run}", "--episodes", "0"], ["--episodes", "positive integer", "got 0"]),
-    (["evaluate", "{run}", "--episodes", "-2"], ["--episodes", "positive integer", "got -2"]),
-    (["evaluate", "{run}", "--seed", "-1"], ["--seed", "integer >= 0", "got -1"]),
-    (["train", "--seed", "-1"], ["--seed", "integer >= 0", "got -1"]),
-    (["train", "--steps", "0"], ["--steps", "positive integer", "got 0"]),
-    (["train", "--steps", "-5"], ["--steps", "positive integer", "got -5"]),
-    (["train", "--eval-every", "0"], ["--eval-every", "positive integer", "got 0"]),
-    (["train", "--eval-episodes", "0"], ["--eval-episodes", "positive integer", "got 0"]),
-], ids=["evaluate-episodes-0", "evaluate-episodes-negative", "evaluate-seed-negative", "train-seed-negative",
-        "train-steps-0", "train-steps-negative", "train-eval-every-0", "train-eval-episodes-0"])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["evaluate", "{run}", "--episodes", "0"], ["--episodes", "positive integer", "got 0"]),
+        (["evaluate", "{run}", "--episodes", "-2"], ["--episodes", "positive integer", "got -2"]),
+        (["evaluate", "{run}", "--seed", "-1"], ["--seed", "integer >= 0", "got -1"]),
+        (["train", "--seed", "-1"], ["--seed", "integer >= 0", "got -1"]),
+        (["train", "--steps", "0"], ["--steps", "positive integer", "got 0"]),
+        (["train", "--steps", "-5"], ["--steps", "positive integer", "got -5"]),
+        (["train", "--eval-every", "0"], ["--eval-every", "positive integer", "got 0"]),
+        (["train", "--eval-episodes", "0"], ["--eval-episodes", "positive integer", "got 0"]),
+    ],
+    ids=[
+        "evaluate-episodes-0",
+        "evaluate-episodes-negative",
+        "evaluate-seed-negative",
+        "train-seed-negative",
+        "train-steps-0",
+        "train-steps-negative",
+        "train-eval-every-0",
+        "train-eval-episodes-0",
+    ],
+)
 def test_evaluate_and_train_refuse_values_out_of_range(results, tmp_path, capsys, argv, words):
     argv = [a.format(run=results / RUN) for a in argv]
     if argv[0] == "train":

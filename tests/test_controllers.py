@@ -20,10 +20,10 @@ def test_sine_policy_follows_the_simulation_clock():
     obs, _ = env.reset(seed=0)
     a0 = policy(obs)
     assert a0.shape == (6,)
-    np.testing.assert_allclose(a0[:3], [0.1, 0.6, 0.1], atol=1e-12)   # sin(0), sin(pi/2), sin(pi)
-    env.step(a0)                                                       # t = 0.05 s
+    np.testing.assert_allclose(a0[:3], [0.1, 0.6, 0.1], atol=1e-12)  # sin(0), sin(pi/2), sin(pi)
+    env.step(a0)  # t = 0.05 s
     np.testing.assert_allclose(policy(obs)[0], 0.1 + 0.5 * np.sin(2 * np.pi * 2.0 * 0.05), atol=1e-12)
-    env.reset(seed=1)                                                  # the clock restarts
+    env.reset(seed=1)  # the clock restarts
     np.testing.assert_allclose(policy(obs), a0, atol=1e-12)
 
 
@@ -46,5 +46,5 @@ def test_rhythms_move_the_body_forward(gait):
     rollout, _ = run_episode(sine_policy(env, **RHYTHMS[gait]), env, seed=0, max_steps=200)
     m = rollout_metrics(rollout)
     assert not rollout.unstable
-    assert m["mean_speed"] > 0.8          # the passive body does not move at all
-    assert m["energy_index"] == pytest.approx(200 * 12 * 0.5, rel=0.02)   # mean of sin^2 is 1/2
+    assert m["mean_speed"] > 0.8  # the passive body does not move at all
+    assert m["energy_index"] == pytest.approx(200 * 12 * 0.5, rel=0.02)  # mean of sin^2 is 1/2

@@ -15,8 +15,9 @@ def make(**kwargs):
     return gym.make(quadlab.ENV_ID, **kwargs)
 
 
-@pytest.mark.parametrize("gait, dim", [("none", 12), ("gallop", 6), ("trot", 6), ("gallop-12d", 12),
-                                       ("trot-12d", 12), ("delayed-gallop", 6)])
+@pytest.mark.parametrize(
+    "gait, dim", [("none", 12), ("gallop", 6), ("trot", 6), ("gallop-12d", 12), ("trot-12d", 12), ("delayed-gallop", 6)]
+)
 def test_spaces_per_gait(gait, dim):
     env = make(gait=gait)
     assert env.action_space.shape == (dim,)
@@ -82,8 +83,8 @@ def test_reward_and_energy_index_match_an_independent_computation():
         u = base.data.ctrl
         v = (base.data.qpos[0] - x0) / 0.05
         assert info["x_velocity"] == pytest.approx(v)
-        assert info["energy_index"] == pytest.approx(float(np.sum(u ** 2)))
-        assert reward == pytest.approx(-abs(v - 3.0) - 0.1 * np.sum(u ** 2))
+        assert info["energy_index"] == pytest.approx(float(np.sum(u**2)))
+        assert reward == pytest.approx(-abs(v - 3.0) - 0.1 * np.sum(u**2))
         np.testing.assert_allclose(info["torque"], u * base.gear)
 
 
@@ -94,7 +95,7 @@ def test_distance_equals_root_displacement_and_episode_length():
     rollout, _ = run_episode(random_policy(env, 0), env, seed=3)
     assert rollout.steps == 1000
     assert distance(rollout) == pytest.approx(rollout.x_position[-1] - x_start, abs=1e-9)
-    assert energy_index(rollout) == pytest.approx(np.sum(rollout.ctrl ** 2))
+    assert energy_index(rollout) == pytest.approx(np.sum(rollout.ctrl**2))
 
 
 def test_identical_seeds_give_identical_rollouts():
@@ -102,6 +103,7 @@ def test_identical_seeds_give_identical_rollouts():
         env = make(gait="none")
         r, _ = run_episode(random_policy(env, 7), env, seed=11, max_steps=200)
         return r
+
     a, b = roll(), roll()
     np.testing.assert_array_equal(a.x_position, b.x_position)
     np.testing.assert_array_equal(a.foot_contact, b.foot_contact)
@@ -154,32 +156,38 @@ def test_unstable_simulation_ends_the_episode_with_a_flag(steps_before):
     assert not terminated and not info["unstable"]
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"gait": "canter"}, "canter"),
-    ({"springs": "stiff"}, "stiff"),
-    ({"target_speed": -1.0}, "-1.0"),
-    ({"target_speed": math.nan}, "nan"),
-    ({"target_speed": math.inf}, "inf"),
-    ({"stiffness_scale": -2.0}, "-2.0"),
-    ({"damping_scale": math.inf}, "inf"),
-    ({"body_masses": {"torso": -1.0}}, "-1.0"),
-    ({"gait": "delayed-gallop", "gait_delay": -1}, "-1"),
-    ({"gait": "delayed-gallop", "gait_delay": 1.5}, "1.5"),
-    ({"gait": "delayed-gallop", "gait_delay": True}, "True"),
-    ({"gait": "trot", "gait_delay": 3}, "trot"),
-    ({"episode_steps": 0}, "0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"gait": "canter"}, "canter"),
+        ({"springs": "stiff"}, "stiff"),
+        ({"target_speed": -1.0}, "-1.0"),
+        ({"target_speed": math.nan}, "nan"),
+        ({"target_speed": math.inf}, "inf"),
+        ({"stiffness_scale": -2.0}, "-2.0"),
+        ({"damping_scale": math.inf}, "inf"),
+        ({"body_masses": {"torso": -1.0}}, "-1.0"),
+        ({"gait": "delayed-gallop", "gait_delay": -1}, "-1"),
+        ({"gait": "delayed-gallop", "gait_delay": 1.5}, "1.5"),
+        ({"gait": "delayed-gallop", "gait_delay": True}, "True"),
+        ({"gait": "trot", "gait_delay": 3}, "trot"),
+        ({"episode_steps": 0}, "0"),
+    ],
+)
 def test_bad_environment_input_names_the_value(kwargs, match):
     with pytest.raises(ValueError, match=match):
         PlanarQuadrupedEnv(**kwargs)
 
 
-@pytest.mark.parametrize("action, match", [
-    (np.zeros(12), r"\(12,\).*\(6,\)"),
-    (np.zeros((1, 6)), r"\(1, 6\)"),
-    (np.array([0, 0, np.nan, 0, 0, 0]), "NaN"),
-    (np.array([0, 0, 0, np.inf, 0, 0]), "inf"),
-])
+@pytest.mark.parametrize(
+    "action, match",
+    [
+        (np.zeros(12), r"\(12,\).*\(6,\)"),
+        (np.zeros((1, 6)), r"\(1, 6\)"),
+        (np.array([0, 0, np.nan, 0, 0, 0]), "NaN"),
+        (np.array([0, 0, 0, np.inf, 0, 0]), "inf"),
+    ],
+)
 def test_bad_actions_name_the_value(action, match):
     env = PlanarQuadrupedEnv(gait="gallop")
     env.reset(seed=0)

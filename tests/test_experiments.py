@@ -25,9 +25,12 @@ def _error(path, **kw) -> str:
 
 
 def test_a_good_grid_file(tmp_path):
-    path = _write(tmp_path, "name: mine\nseeds: [0, 3]\nbase: {target_speed: 4}\n"
-                            "grid: {gait: [gallop, trot], body_masses: [{}, {torso: 45}]}\n"
-                            "conditions: [{gait: none}]\n")
+    path = _write(
+        tmp_path,
+        "name: mine\nseeds: [0, 3]\nbase: {target_speed: 4}\n"
+        "grid: {gait: [gallop, trot], body_masses: [{}, {torso: 45}]}\n"
+        "conditions: [{gait: none}]\n",
+    )
     configs = experiment_configs(str(path), quick=False)
     assert len(configs) == 10 and {c.seed for c in configs} == {0, 3}
     assert RunConfig(gait="trot", target_speed=4.0, body_masses={"torso": 45.0}, seed=3) in configs
@@ -96,32 +99,41 @@ def test_base_must_be_a_mapping(tmp_path):
     assert _error(path) == f"{path}: base must be a mapping of run settings, got ['gallop']"
 
 
-@pytest.mark.parametrize("conditions, message", [
-    ("{gait: gallop}", "conditions must be a list of mappings of run settings, got {'gait': 'gallop'}"),
-    ("gallop", "conditions must be a list of mappings of run settings, got 'gallop'"),
-    ("[{gait: gallop}, trot]", "conditions[1] must be a mapping of run settings, got 'trot'"),
-])
+@pytest.mark.parametrize(
+    "conditions, message",
+    [
+        ("{gait: gallop}", "conditions must be a list of mappings of run settings, got {'gait': 'gallop'}"),
+        ("gallop", "conditions must be a list of mappings of run settings, got 'gallop'"),
+        ("[{gait: gallop}, trot]", "conditions[1] must be a mapping of run settings, got 'trot'"),
+    ],
+)
 def test_conditions_must_be_a_list_of_mappings(tmp_path, conditions, message):
     path = _write(tmp_path, f"conditions: {conditions}\n")
     assert _error(path) == f"{path}: {message}"
 
 
-@pytest.mark.parametrize("text, key", [
-    ("base: {colour: red}\ngrid: {gait: [gallop]}\n", "base"),
-    ("grid: {gait: [gallop], colour: [red]}\n", "grid"),
-    ("conditions: [{gait: gallop}, {gait: trot, colour: red}]\n", "conditions[1]"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ("base: {colour: red}\ngrid: {gait: [gallop]}\n", "base"),
+        ("grid: {gait: [gallop], colour: [red]}\n", "grid"),
+        ("conditions: [{gait: gallop}, {gait: trot, colour: red}]\n", "conditions[1]"),
+    ],
+)
 def test_unknown_settings_are_named_with_their_key(tmp_path, text, key):
     path = _write(tmp_path, text)
     message = _error(path)
     assert message.startswith(f"{path}: {key}: unknown run setting 'colour'; allowed: ['algo', 'batch_size', "), message
 
 
-@pytest.mark.parametrize("text, key", [
-    ("base: {seed: 4}\ngrid: {gait: [gallop]}\n", "base"),
-    ("grid: {seed: [4, 5]}\n", "grid"),
-    ("conditions: [{seed: 4}]\n", "conditions[0]"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ("base: {seed: 4}\ngrid: {gait: [gallop]}\n", "base"),
+        ("grid: {seed: [4, 5]}\n", "grid"),
+        ("conditions: [{seed: 4}]\n", "conditions[0]"),
+    ],
+)
 def test_a_seed_inside_the_settings_is_refused_not_overridden(tmp_path, text, key):
     path = _write(tmp_path, text)
     assert _error(path) == f"{path}: {key}: the seed comes from 'seeds', not from a setting 'seed'"
@@ -150,22 +162,30 @@ def test_name_must_be_text(tmp_path):
 
 
 def test_a_good_python_grid_file(tmp_path):
-    path = _write(tmp_path, "from quadlab import RunConfig\n"
-                            "CONFIGS = [RunConfig(gait='trot', seed=1), {'gait': 'gallop', 'target_speed': 5}]\n",
-                  name="grid.py")
+    path = _write(
+        tmp_path,
+        "from quadlab import RunConfig\n"
+        "CONFIGS = [RunConfig(gait='trot', seed=1), {'gait': 'gallop', 'target_speed': 5}]\n",
+        name="grid.py",
+    )
     configs = experiment_configs(str(path), quick=False)
     assert configs == [RunConfig(gait="trot", seed=1), RunConfig(gait="gallop", target_speed=5.0)]
 
 
-@pytest.mark.parametrize("body, message", [
-    ("", "must define CONFIGS, a non-empty list of RunConfig or dicts"),
-    ("CONFIGS = []", "must define CONFIGS, a non-empty list of RunConfig or dicts"),
-    ("CONFIGS = {'gait': 'trot'}", "must define CONFIGS, a non-empty list of RunConfig or dicts"),
-    ("CONFIGS = [{'gait': 'trot'}, 'gallop']",
-     "CONFIGS[1] must be a RunConfig or a dict of run settings, got 'gallop'"),
-    ("CONFIGS = [{'gait': 'trot', 'colour': 'red'}]", "CONFIGS[0]: unknown run settings ['colour']; allowed: ["),
-    ("CONFIGS = [{'gait': 'canter'}]", "CONFIGS[0]: unknown gait 'canter'; allowed: ["),
-])
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("", "must define CONFIGS, a non-empty list of RunConfig or dicts"),
+        ("CONFIGS = []", "must define CONFIGS, a non-empty list of RunConfig or dicts"),
+        ("CONFIGS = {'gait': 'trot'}", "must define CONFIGS, a non-empty list of RunConfig or dicts"),
+        (
+            "CONFIGS = [{'gait': 'trot'}, 'gallop']",
+            "CONFIGS[1] must be a RunConfig or a dict of run settings, got 'gallop'",
+        ),
+        ("CONFIGS = [{'gait': 'trot', 'colour': 'red'}]", "CONFIGS[0]: unknown run settings ['colour']; allowed: ["),
+        ("CONFIGS = [{'gait': 'canter'}]", "CONFIGS[0]: unknown gait 'canter'; allowed: ["),
+    ],
+)
 def test_a_wrong_python_grid_file(tmp_path, body, message):
     path = _write(tmp_path, body + "\n", name="grid.py")
     assert _error(path).startswith(f"{path}: {message}")

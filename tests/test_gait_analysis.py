@@ -195,9 +195,9 @@ def test_lag_mean_wraps_around_in_a_record():
     period, t_total = 50, 300
     contacts = np.zeros((t_total, 4), dtype=bool)
     for start in (5, 55, 105, 155, 205, 255):
-        contacts[start:start + 10, [0, 2, 3]] = True  # LF, LH, RH
+        contacts[start : start + 10, [0, 2, 3]] = True  # LF, LH, RH
     for start in (6, 104, 156, 254):
-        contacts[start:start + 10, 1] = True  # RF
+        contacts[start : start + 10, 1] = True  # RF
     s = analyze_gait(contacts, DT)
     assert s.stride_period == pytest.approx(period * DT)
     assert 0.0 <= s.lag_fore_lr < 1.0
@@ -209,8 +209,15 @@ def test_too_few_strides_is_nan_and_unclassified():
     s = analyze_gait(contacts, DT)
     assert s.n_strides == 1
     assert s.label == "unclassified"
-    for value in (s.stride_period, s.stride_frequency, s.lag_fore_lr, s.lag_hind_lr,
-                  s.lag_fore_hind, s.lag_diagonal, s.flight_phases_per_stride):
+    for value in (
+        s.stride_period,
+        s.stride_frequency,
+        s.lag_fore_lr,
+        s.lag_hind_lr,
+        s.lag_fore_hind,
+        s.lag_diagonal,
+        s.flight_phases_per_stride,
+    ):
         assert math.isnan(value)
     assert s.duty_factor == {f: 0.4 for f in FEET}  # not periodic: still measured
     assert analyze_gait(contacts, DT, min_strides=1).label == "bound"

@@ -37,7 +37,7 @@ LAYERS = ("util", "sim", "measure", "runs", "analysis", "studies")
 @pytest.mark.parametrize("lower_index", range(len(LAYERS)))
 def test_lower_layers_never_import_higher_ones(graph, lower_index):
     lower = f"quadlab.{LAYERS[lower_index]}"
-    for higher in [f"quadlab.{name}" for name in LAYERS[lower_index + 1:]] + ["quadlab.cli", "quadlab.bench"]:
+    for higher in [f"quadlab.{name}" for name in LAYERS[lower_index + 1 :]] + ["quadlab.cli", "quadlab.bench"]:
         chains = graph.find_shortest_chains(importer=lower, imported=higher, as_packages=True)
         assert not chains, f"{lower} imports {higher}: {sorted(chains)[:3]}"
 
@@ -45,14 +45,25 @@ def test_lower_layers_never_import_higher_ones(graph, lower_index):
 def test_the_core_subpackages_are_small_and_named():
     import quadlab.sim
 
-    assert {"constants", "model", "gaits", "env"} <= {m.split(".")[-1] for m in grimp.build_graph("quadlab").modules
-                                                      if m.startswith("quadlab.sim.")}
+    assert {"constants", "model", "gaits", "env"} <= {
+        m.split(".")[-1] for m in grimp.build_graph("quadlab").modules if m.startswith("quadlab.sim.")
+    }
     assert quadlab.sim.PlanarQuadrupedEnv is quadlab.PlanarQuadrupedEnv
 
 
 def test_the_top_level_namespace_has_the_public_api():
     import quadlab
 
-    for name in ("PlanarQuadrupedEnv", "ENV_ID", "GaitMap", "make_gait", "RunConfig", "evaluate", "train_run",
-                 "load_experiment", "claims_table", "__version__"):
+    for name in (
+        "PlanarQuadrupedEnv",
+        "ENV_ID",
+        "GaitMap",
+        "make_gait",
+        "RunConfig",
+        "evaluate",
+        "train_run",
+        "load_experiment",
+        "claims_table",
+        "__version__",
+    ):
         assert hasattr(quadlab, name), name

@@ -12,22 +12,33 @@ from quadlab.measure.rollout import Rollout, load_rollouts, random_policy, run_e
 
 def synthetic(T=100, v=2.0, u=0.5, power=10.0):
     contact = np.zeros((T, 4), dtype=bool)
-    contact[:, :2] = (np.arange(T) % 10 < 4)[:, None]          # fore pair together
-    contact[:, 2:] = ((np.arange(T) + 5) % 10 < 4)[:, None]    # hind pair, half a stride off
+    contact[:, :2] = (np.arange(T) % 10 < 4)[:, None]  # fore pair together
+    contact[:, 2:] = ((np.arange(T) + 5) % 10 < 4)[:, None]  # hind pair, half a stride off
     joint_power = np.full((T, 12), power)
-    joint_power[:, 6:] = -power                                  # right side absorbs
+    joint_power[:, 6:] = -power  # right side absorbs
     return Rollout(
-        velocity=np.full(T, v), x_position=np.cumsum(np.full(T, v * 0.05)), torso_height=np.full(T, 0.5),
-        ctrl=np.full((T, 12), u), torque=np.full((T, 12), 10 * u), joint_power=joint_power,
-        foot_contact=contact, foot_force=contact * 100.0, reward=np.full(T, -1.0),
-        dt=0.05, target_speed=3.0, energy_weight=0.1, mass=50.0, gear=np.full(12, 10.0))
+        velocity=np.full(T, v),
+        x_position=np.cumsum(np.full(T, v * 0.05)),
+        torso_height=np.full(T, 0.5),
+        ctrl=np.full((T, 12), u),
+        torque=np.full((T, 12), 10 * u),
+        joint_power=joint_power,
+        foot_contact=contact,
+        foot_force=contact * 100.0,
+        reward=np.full(T, -1.0),
+        dt=0.05,
+        target_speed=3.0,
+        energy_weight=0.1,
+        mass=50.0,
+        gear=np.full(12, 10.0),
+    )
 
 
 def test_metrics_on_a_synthetic_rollout_with_known_answers():
     m = rollout_metrics(synthetic())
-    assert m["distance"] == pytest.approx(100 * 2.0 * 0.05)          # Eq. 2: 10 m
-    assert m["tracking_score"] == pytest.approx(100 * (3.0 - 1.0))   # released code's score
-    assert m["energy_index"] == pytest.approx(100 * 12 * 0.25)       # Eq. 3
+    assert m["distance"] == pytest.approx(100 * 2.0 * 0.05)  # Eq. 2: 10 m
+    assert m["tracking_score"] == pytest.approx(100 * (3.0 - 1.0))  # released code's score
+    assert m["energy_index"] == pytest.approx(100 * 12 * 0.25)  # Eq. 3
     assert m["torque_squared"] == pytest.approx(100 * 12 * 25.0 * 0.05)
     assert m["abs_work"] == pytest.approx(100 * 12 * 10.0 * 0.05)
     assert m["positive_work"] == pytest.approx(100 * 6 * 10.0 * 0.05)
@@ -55,6 +66,7 @@ def test_evaluate_returns_one_tidy_row_per_episode_for_callables_and_sb3_models(
     class Predictor:  # anything with SB3's predict signature
         def predict(self, obs, deterministic=True):
             return np.full(6, 0.3, dtype=np.float32), None
+
     frame2 = evaluate(Predictor(), env, episodes=1)
     assert frame2["energy_index"].iloc[0] == pytest.approx(60 * 12 * 0.09)
     with pytest.raises(ValueError, match="episodes"):

@@ -24,8 +24,7 @@ def test_passive_body_settles_on_four_feet_at_about_0_48_m():
 def test_reference_joint_numbers_and_actuator_order():
     model = build_model()
     assert [model.actuator(i).name for i in range(model.nu)] == list(JOINT_NAMES)
-    assert [model.joint(model.actuator_trnid[i, 0]).name
-            for i in range(model.nu)] == list(JOINT_NAMES)
+    assert [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)] == list(JOINT_NAMES)
     stiff = {r["joint"]: r["stiffness"] for r in joint_table(model)}
     assert stiff["lh_thigh"] == 240 and stiff["rf_foot"] == 60
     gears = model.actuator_gear[:, 0]
@@ -47,9 +46,12 @@ def test_spring_conditions_set_the_reference_damping(springs):
 
 def test_scales_overrides_and_masses():
     base = build_model()
-    model = build_model(stiffness_scale=0.5, damping_scale=2.0,
-                        joints={"hind_foot": {"stiffness": 10.0}, "lf_shin": {"damping": 0.25}},
-                        body_masses={"torso": 40.0})
+    model = build_model(
+        stiffness_scale=0.5,
+        damping_scale=2.0,
+        joints={"hind_foot": {"stiffness": 10.0}, "lf_shin": {"damping": 0.25}},
+        body_masses={"torso": 40.0},
+    )
     j = model.joint("lh_thigh").id
     assert model.jnt_stiffness[j] == 120.0
     assert model.dof_damping[model.jnt_dofadr[j]] == 12.0
@@ -69,17 +71,20 @@ def test_natural_frequencies_match_the_reference_range():
     assert 0.2 < min(zetas) and max(zetas) < 0.5
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"springs": "soft"}, "soft"),
-    ({"stiffness_scale": -1.0}, "-1.0"),
-    ({"damping_scale": math.nan}, "nan"),
-    ({"joints": {"lh_thigh": {"stiffness": -3.0}}}, "-3.0"),
-    ({"joints": {"knee": {"damping": 1.0}}}, "knee"),
-    ({"joints": {"lh_thigh": {"spring": 1.0}}}, "spring"),
-    ({"body_masses": {"torso": -5.0}}, "-5.0"),
-    ({"body_masses": {"torso": math.inf}}, "inf"),
-    ({"body_masses": {"tail": 1.0}}, "tail"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"springs": "soft"}, "soft"),
+        ({"stiffness_scale": -1.0}, "-1.0"),
+        ({"damping_scale": math.nan}, "nan"),
+        ({"joints": {"lh_thigh": {"stiffness": -3.0}}}, "-3.0"),
+        ({"joints": {"knee": {"damping": 1.0}}}, "knee"),
+        ({"joints": {"lh_thigh": {"spring": 1.0}}}, "spring"),
+        ({"body_masses": {"torso": -5.0}}, "-5.0"),
+        ({"body_masses": {"torso": math.inf}}, "inf"),
+        ({"body_masses": {"tail": 1.0}}, "tail"),
+    ],
+)
 def test_bad_model_input_names_the_value(kwargs, match):
     with pytest.raises(ValueError, match=match):
         build_model(**kwargs)

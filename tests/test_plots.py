@@ -26,9 +26,14 @@ def legend_texts(ax) -> list[str]:
 
 def test_learning_curves_one_row_per_metric_line_and_band_per_condition():
     h = make_history({"gallop-v3-default": rising(100, 2000), "trot-v3-default": rising(90, 4000)})
-    fig = plots.plot_learning_curves(h, ["gallop-v3-default", "trot-v3-default"],
-                                     metrics=("distance", "energy_index", "cost_of_transport"),
-                                     labels=["gallop", "trot"], colors=["red", "blue"], title="t")
+    fig = plots.plot_learning_curves(
+        h,
+        ["gallop-v3-default", "trot-v3-default"],
+        metrics=("distance", "energy_index", "cost_of_transport"),
+        labels=["gallop", "trot"],
+        colors=["red", "blue"],
+        title="t",
+    )
     assert isinstance(fig, Figure)
     axes = fig.get_axes()
     assert len(axes) == 3
@@ -55,11 +60,14 @@ def test_learning_curves_skip_missing_conditions_and_say_when_nothing_is_there()
         plots.plot_learning_curves(h, ["trot-v3-default"], labels=["a", "b"])
 
 
-@pytest.mark.parametrize("draw, n_lines, colours", [
-    (plots.figure_2, 3, ["tab:blue", "tab:orange", "tab:green"]),
-    (plots.figure_4, 4, ["tab:blue", "tab:orange", "tab:green", "tab:red"]),
-    (plots.figure_5, 3, ["tab:blue", "tab:orange", "tab:green"]),
-])
+@pytest.mark.parametrize(
+    "draw, n_lines, colours",
+    [
+        (plots.figure_2, 3, ["tab:blue", "tab:orange", "tab:green"]),
+        (plots.figure_4, 4, ["tab:blue", "tab:orange", "tab:green", "tab:red"]),
+        (plots.figure_5, 3, ["tab:blue", "tab:orange", "tab:green"]),
+    ],
+)
 def test_paper_figures_have_the_papers_layout_and_colours(draw, n_lines, colours):
     h = paper_history(+1)
     fig = draw(h)
@@ -164,6 +172,10 @@ def test_cli_figures_command(quick_results, tmp_path, capsys):
     printed = capsys.readouterr().out.split()
     assert [Path(p).name for p in printed] == ["figure_2.png", "figure_3.png"]
     assert cli.main(["figures", "gait-spec", "--quick", "--results", str(tmp_path / "none"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "results folder" in err and "does not exist" in err
+    (tmp_path / "empty").mkdir()
+    assert cli.main(["figures", "gait-spec", "--quick", "--results", str(tmp_path / "empty"), "-o", str(out)]) == 2
     assert "none of its" in capsys.readouterr().err
 
 
@@ -171,8 +183,12 @@ def test_cli_figures_command(quick_results, tmp_path, capsys):
 def test_cli_figures_entry_point(quick_results, tmp_path):
     script = Path(sys.executable).with_name("quadlab")
     cmd = [str(script)] if script.exists() else [sys.executable, "-m", "quadlab.cli"]
-    done = subprocess.run([*cmd, "figures", "trot-gallop", "--quick", "--results", str(quick_results),
-                           "-o", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [*cmd, "figures", "trot-gallop", "--quick", "--results", str(quick_results), "-o", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "figure_4.png").read_bytes()[:8] == PNG_MAGIC
 

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from helpers import sweep_command
 
 from quadlab.measure.metrics import evaluate
 from quadlab.runs.config import RunConfig, make_env
@@ -64,7 +65,8 @@ def test_a_ppo_policy_is_evaluated_with_its_saved_normalisation(ppo_run):
     rollout, _ = run_episode(policy, env, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed)
     recorded = manifest["final_evaluation"]["distance"]
     assert rollout.x_position[-1] - rollout.x_position[0] + rollout.velocity[0] * rollout.dt == pytest.approx(
-        recorded, rel=1e-6, abs=1e-6)
+        recorded, rel=1e-6, abs=1e-6
+    )
     # without the normalisation the same network acts differently
     raw_action, _ = policy.policy.predict(env.reset(seed=0)[0].astype(np.float32), deterministic=True)
     action, _ = policy.predict(env.reset(seed=0)[0])
@@ -144,8 +146,10 @@ def test_a_ppo_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeyp
     manifest = train_run(cfg, tmp_path / "resumed", tmp_path / "cache-resumed", progress=False)
     assert manifest["timings"]["resumed_from_steps"] == [256, 512]
     straight, resumed = (tmp_path / name / cfg.run_id for name in ("straight", "resumed"))
-    pd.testing.assert_frame_equal(pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
-                                  pd.read_csv(resumed / "history.csv").drop(columns="wall_time"))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
+        pd.read_csv(resumed / "history.csv").drop(columns="wall_time"),
+    )
     a, b = (load_policy(f) for f in (straight, resumed))
     sa, sb = a.policy.state_dict(), b.policy.state_dict()
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
@@ -154,15 +158,17 @@ def test_a_ppo_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeyp
 
 def test_a_ppo_sweep_survives_sigkill_and_resumes(tmp_path):
     grid = tmp_path / "grid.py"
-    grid.write_text("import dataclasses\nfrom quadlab import RunConfig\n"
-                    "CONFIGS = [dataclasses.replace(RunConfig(algo='ppo', gait=g, seed=0).quick(), total_steps=4096,"
-                    " checkpoint_every=512) for g in ('gallop', 'trot')]\n")
+    grid.write_text(
+        "import dataclasses\nfrom quadlab import RunConfig\n"
+        "CONFIGS = [dataclasses.replace(RunConfig(algo='ppo', gait=g, seed=0).quick(), total_steps=4096,"
+        " checkpoint_every=512) for g in ('gallop', 'trot')]\n"
+    )
     results, cache = tmp_path / "results", tmp_path / "cache"
-    cmd = [sys.executable, "-m", "quadlab.cli", "sweep", str(grid), "--results", str(results),
-           "--cache", str(cache), "--workers", "2", "--no-progress"]
+    cmd = sweep_command(grid, results, cache, "--workers", "2", "--no-progress")
     env = {**os.environ, "QUADLAB_QUICK": "0"}
-    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=env)
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env
+    )
     deadline = time.time() + 240
     try:
         while time.time() < deadline and not list(cache.glob("checkpoints/*/latest.json")):
@@ -182,9 +188,29 @@ def test_a_ppo_sweep_survives_sigkill_and_resumes(tmp_path):
 
 
 def test_cli_trains_ppo(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "quadlab.cli", "train", "--algo", "ppo", "--gait", "gallop", "--seed",
-                        "0", "--quick", "--results", str(tmp_path / "r"), "--cache", str(tmp_path / "c")],
-                       cwd=ROOT, capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "quadlab.cli",
+            "train",
+            "--algo",
+            "ppo",
+            "--gait",
+            "gallop",
+            "--seed",
+            "0",
+            "--quick",
+            "--results",
+            str(tmp_path / "r"),
+            "--cache",
+            str(tmp_path / "c"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     run_id = json.loads(r.stdout)["run_id"]
     assert run_id.startswith("ppo-gallop-v3-default-s0-")

@@ -60,7 +60,10 @@ def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(tmp_
     assert e.n_finished == 2 and {c.condition for c in e.finished} == {"gallop-v3-default", "trot-v3-default"}
     assert set(e.history["run_id"]) == {c.run_id for c in e.finished}
     assert e.seeds_by_condition().set_index("condition")["finished"].to_dict() == {
-        "none-v3-default": 0, "gallop-v3-default": 1, "trot-v3-default": 1}
+        "none-v3-default": 0,
+        "gallop-v3-default": 1,
+        "trot-v3-default": 1,
+    }
     first = e.first_rollouts({"none-v3-default": "none", "trot-v3-default": "trot", "gallop-v3-default": "gallop"})
     assert list(first) == ["trot (seed 0)", "gallop (seed 0)"]
     timings = e.timings()

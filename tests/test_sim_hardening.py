@@ -34,10 +34,14 @@ def rollout(env: PlanarQuadrupedEnv, steps: int, policy: str = "random", seed: i
 # -- 1a. finite but impossible motion is flagged ---------------------------------------------
 
 
-@pytest.mark.parametrize("joints", [
-    {"all": {"damping": 6e6}},       # implicit damping far beyond the integrator: the torso shoots off
-    {"lh_foot": {"stiffness": 5e3}},  # a spring too stiff for the 0.01 s step: it rings up over steps
-], ids=["huge-damping", "stiff-foot-spring"])
+@pytest.mark.parametrize(
+    "joints",
+    [
+        {"all": {"damping": 6e6}},  # implicit damping far beyond the integrator: the torso shoots off
+        {"lh_foot": {"stiffness": 5e3}},  # a spring too stiff for the 0.01 s step: it rings up over steps
+    ],
+    ids=["huge-damping", "stiff-foot-spring"],
+)
 def test_implausible_speeds_end_the_episode_as_unstable(joints):
     env = PlanarQuadrupedEnv(gait="none", joints=joints)
     steps = list(rollout(env, 200))
@@ -75,12 +79,12 @@ def test_the_speed_bounds_never_trigger_in_normal_running(gait, springs):
         assert np.all(peak < SPEED_LIMIT / 5), peak
 
 
-@pytest.mark.parametrize("stiffness_scale, damping_scale",
-                         [(0, 0), (0, MAX_DAMPING_SCALE), (MAX_STIFFNESS_SCALE, 0),
-                          (MAX_STIFFNESS_SCALE, MAX_DAMPING_SCALE)])
+@pytest.mark.parametrize(
+    "stiffness_scale, damping_scale",
+    [(0, 0), (0, MAX_DAMPING_SCALE), (MAX_STIFFNESS_SCALE, 0), (MAX_STIFFNESS_SCALE, MAX_DAMPING_SCALE)],
+)
 def test_the_corners_of_the_allowed_scales_stay_plausible(stiffness_scale, damping_scale):
-    env = PlanarQuadrupedEnv(gait="none", springs="min", stiffness_scale=stiffness_scale,
-                             damping_scale=damping_scale)
+    env = PlanarQuadrupedEnv(gait="none", springs="min", stiffness_scale=stiffness_scale, damping_scale=damping_scale)
     for info, _, speed in rollout(env, 300):
         assert not info["unstable"] and np.all(speed < SPEED_LIMIT / 5)
 
@@ -106,10 +110,15 @@ def test_the_speed_bounds_lie_far_beyond_the_energy_a_joint_can_hold():
 # -- 1b. scales the integrator cannot handle are refused ------------------------------------
 
 
-@pytest.mark.parametrize("name, bad, limit", [
-    ("damping_scale", 1e6, "1000"), ("damping_scale", 1000.5, "1000"),
-    ("stiffness_scale", 38.0, "10"), ("stiffness_scale", 10.01, "10"),
-])
+@pytest.mark.parametrize(
+    "name, bad, limit",
+    [
+        ("damping_scale", 1e6, "1000"),
+        ("damping_scale", 1000.5, "1000"),
+        ("stiffness_scale", 38.0, "10"),
+        ("stiffness_scale", 10.01, "10"),
+    ],
+)
 def test_scales_beyond_the_integrators_range_are_refused(name, bad, limit):
     message = rf"^{name} must be a finite number >= 0 (and )?<= {limit}, got {bad!r}$"
     with pytest.raises(ValueError, match=message):
@@ -128,8 +137,9 @@ def test_the_edges_of_the_scale_range_are_accepted():
 # -- 2. gait maps: finite entries, bounded delay ---------------------------------------------
 
 
-@pytest.mark.parametrize("where, value", [("now", math.nan), ("now", math.inf), ("delayed", -math.inf),
-                                          ("delayed", math.nan)])
+@pytest.mark.parametrize(
+    "where, value", [("now", math.nan), ("now", math.inf), ("delayed", -math.inf), ("delayed", math.nan)]
+)
 def test_gait_maps_with_nan_or_inf_are_refused(where, value):
     now, delayed = np.eye(12, 6), np.zeros((12, 6))
     (now if where == "now" else delayed)[7, 2] = value

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import sweep_command
 
 from quadlab.runs.config import RunConfig
 from quadlab.runs.results import verify_run
@@ -75,8 +76,11 @@ def test_a_sweep_skips_a_run_that_another_process_is_training(tmp_path, capfd):
     that process is gone (killed), the next sweep resumes the run and removes its leftovers."""
     busy, free = quick(gait="trot", seed=0), quick(gait="gallop", seed=0)
     results, cache = tmp_path / "results", tmp_path / "cache"
-    holder = subprocess.Popen([sys.executable, "-c", _HOLDER, repr(busy.to_dict()), str(results), str(cache)],
-                              cwd=ROOT, start_new_session=True)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", _HOLDER, repr(busy.to_dict()), str(results), str(cache)],
+        cwd=ROOT,
+        start_new_session=True,
+    )
     try:
         _wait_for(cache / "checkpoints" / busy.run_id / "progress.json", holder)
         # what the holder would be writing when it assembles its result, and what a killed
@@ -84,8 +88,9 @@ def test_a_sweep_skips_a_run_that_another_process_is_training(tmp_path, capfd):
         in_progress = results / f".{busy.run_id}.tmp-{holder.pid}"
         (in_progress / "history.csv").parent.mkdir(parents=True)
         (in_progress / "history.csv").write_text("timesteps\n")
-        dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
-                              text=True).stdout.strip()
+        dead = subprocess.run(
+            [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+        ).stdout.strip()
         (results / f".{free.run_id}.tmp-{dead}").mkdir()
 
         done = sweep([busy, free], results, cache, workers=1, progress=False)
@@ -113,8 +118,7 @@ def test_two_sweeps_of_one_grid_at_once_train_each_run_once(tmp_path):
     grid = tmp_path / "grid.yaml"
     grid.write_text("seeds: [0]\ngrid: {gait: [gallop, trot]}\n")
     results, cache = tmp_path / "results", tmp_path / "cache"
-    cmd = [sys.executable, "-m", "quadlab.cli", "sweep", str(grid), "--quick", "--results", str(results),
-           "--cache", str(cache), "--workers", "1", "--no-progress"]
+    cmd = sweep_command(grid, results, cache, "--quick", "--workers", "1", "--no-progress")
     first = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # The second starts while the first trains its first run.
     _wait_for(cache / "checkpoints", first)
@@ -174,8 +178,24 @@ def test_a_read_only_results_folder_is_refused_before_training(tmp_path):
 
 def test_the_cli_names_an_unwritable_results_folder(tmp_path):
     bad = _under_a_file(tmp_path, "results")
-    r = subprocess.run([sys.executable, "-m", "quadlab.cli", "sweep", "gait-spec", "--quick", "--results", str(bad),
-                        "--cache", str(tmp_path / "cache")], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "quadlab.cli",
+            "sweep",
+            "gait-spec",
+            "--quick",
+            "--results",
+            str(bad),
+            "--cache",
+            str(tmp_path / "cache"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("quadlab sweep: error: ") and str(bad) in lines[0], r.stderr

@@ -76,8 +76,10 @@ def test_per_run_final_averages_the_last_evaluations_of_each_run():
 def test_per_run_final_can_summarise_episodes_by_median_min_or_max():
     h = make_history({"gallop-v5-default": constant(200.0)}, seeds=(0,), episodes=3)
     h.loc[h.index[-1], "distance"] = 4.0  # one failed episode in the very last evaluation
-    by = {stat: tables.per_run_final(h, metrics=("distance",), window=2, statistic=stat)["distance"].iloc[0]
-          for stat in tables.EPISODE_STATISTICS}
+    by = {
+        stat: tables.per_run_final(h, metrics=("distance",), window=2, statistic=stat)["distance"].iloc[0]
+        for stat in tables.EPISODE_STATISTICS
+    }
     assert by["mean"] == pytest.approx((5 * 200 + 4) / 6)
     assert by["median"] == 200.0 and by["min"] == 4.0 and by["max"] == 200.0
     with pytest.raises(ValueError, match=r"statistic must be one of \['mean', 'median', 'min', 'max'\], got 'mode'"):
@@ -85,10 +87,10 @@ def test_per_run_final_can_summarise_episodes_by_median_min_or_max():
 
 
 def test_final_table_gives_mean_and_sd_across_seeds_in_the_asked_order():
-    h = make_history({"trot-v3-default": constant(10.0, seed_spread=2.0),
-                      "gallop-v3-default": constant(5.0)})
-    table = tables.final_table(h, conditions=["gallop-v3-default", "none-v3-default", "trot-v3-default"],
-                                metrics=("distance", "energy_index"))
+    h = make_history({"trot-v3-default": constant(10.0, seed_spread=2.0), "gallop-v3-default": constant(5.0)})
+    table = tables.final_table(
+        h, conditions=["gallop-v3-default", "none-v3-default", "trot-v3-default"], metrics=("distance", "energy_index")
+    )
     assert list(table.index) == ["gallop-v3-default", "trot-v3-default"]  # no runs: left out
     assert list(table.columns) == ["seeds", "distance", "distance sd", "energy_index", "energy_index sd"]
     assert table.loc["trot-v3-default", "seeds"] == 3
@@ -110,8 +112,7 @@ def test_single_seed_has_no_sd():
 
 
 def test_describe_claims_and_verdict_counts():
-    h = make_history({"gallop-v3-default": constant(100.0), "trot-v3-default": constant(90.0)},
-                     noise=1.0)
+    h = make_history({"gallop-v3-default": constant(100.0), "trot-v3-default": constant(90.0)}, noise=1.0)
     claims = analysis.claims_table(h, n_boot=500)
     lines = tables.describe_claims(claims)
     assert len(lines) == len(claims)
@@ -134,12 +135,17 @@ def test_left_joint_table():
 
 
 def test_describe_gait_labels_counts_final_episodes_per_condition():
-    gaits = pd.DataFrame({
-        "run_id": ["trot-a", "trot-b", "none-a"],
-        "condition": ["trot-v3-default", "trot-v3-default", "none-v3-default"],
-        "labels": ["unclassified, unclassified, trot-like", "unclassified, half-bound, half-bound",
-                   "gallop, gallop, gallop"],
-    })
+    gaits = pd.DataFrame(
+        {
+            "run_id": ["trot-a", "trot-b", "none-a"],
+            "condition": ["trot-v3-default", "trot-v3-default", "none-v3-default"],
+            "labels": [
+                "unclassified, unclassified, trot-like",
+                "unclassified, half-bound, half-bound",
+                "gallop, gallop, gallop",
+            ],
+        }
+    )
     assert tables.describe_gait_labels(gaits) == [
         "trot-v3-default: 3 unclassified, 2 half-bound, 1 trot-like (6 final episodes of 2 runs).",
         "none-v3-default: 3 gallop (3 final episodes of 1 run).",

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import sweep_command
 
 from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
 from quadlab.runs.experiments import experiment_configs
@@ -135,8 +136,10 @@ def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch
     assert timings["started"] == segments[0]["started"] <= segments[2]["started"]
 
     straight, resumed = (tmp_path / name / cfg.run_id for name in ("straight", "resumed"))
-    pd.testing.assert_frame_equal(pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
-                                  pd.read_csv(resumed / "history.csv").drop(columns="wall_time"))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(straight / "history.csv").drop(columns="wall_time"),
+        pd.read_csv(resumed / "history.csv").drop(columns="wall_time"),
+    )
     a, b = (load_policy(folder).state_dict() for folder in (straight, resumed))
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
@@ -192,9 +195,13 @@ def test_tampered_results_are_refused(one_run, tmp_path):
         m["config"]["target_speed"] = 5.0
         (p / "manifest.json").write_text(json.dumps(m))
 
-    for edit, match in [(edit_history, "history.csv.*altered"), (edit_layout, "observation layout"),
-                        (lambda p: (p / "policy.pt").unlink(), "policy.pt is missing"),
-                        (edit_config, "run id"), (lambda p: (p / "manifest.json").unlink(), "manifest")]:
+    for edit, match in [
+        (edit_history, "history.csv.*altered"),
+        (edit_layout, "observation layout"),
+        (lambda p: (p / "policy.pt").unlink(), "policy.pt is missing"),
+        (edit_config, "run id"),
+        (lambda p: (p / "manifest.json").unlink(), "manifest"),
+    ]:
         bad = tampered(edit)
         with pytest.raises(ResultMismatch, match=match):
             verify_run(bad)
@@ -220,9 +227,11 @@ def test_named_experiments_and_user_grids(tmp_path):
     assert all(c.total_steps == 400_000 for c in paper)
     assert all(c.total_steps == 600 for c in experiment_configs("paper", quick=True))
     grid = tmp_path / "grid.yaml"
-    grid.write_text("seeds: [0, 1]\nbase: {energy_weight: 0.05}\n"
-                    "grid: {gait: [gallop, trot], target_speed: [4.0]}\n"
-                    "conditions: [{gait: none, target_speed: 2.0}]\n")
+    grid.write_text(
+        "seeds: [0, 1]\nbase: {energy_weight: 0.05}\n"
+        "grid: {gait: [gallop, trot], target_speed: [4.0]}\n"
+        "conditions: [{gait: none, target_speed: 2.0}]\n"
+    )
     configs = experiment_configs(str(grid), quick=False)
     assert len(configs) == 6 and all(c.energy_weight == 0.05 for c in configs)
     pyfile = tmp_path / "grid.py"
@@ -237,9 +246,13 @@ def test_named_experiments_and_user_grids(tmp_path):
 
 
 def test_run_config_rejects_bad_values():
-    for kw, match in [({"gait": "amble"}, "amble"), ({"springs": "soft"}, "soft"),
-                      ({"target_speed": -3.0}, "-3.0"), ({"total_steps": 0}, "total_steps"),
-                      ({"seed": -1}, "seed")]:
+    for kw, match in [
+        ({"gait": "amble"}, "amble"),
+        ({"springs": "soft"}, "soft"),
+        ({"target_speed": -3.0}, "-3.0"),
+        ({"total_steps": 0}, "total_steps"),
+        ({"seed": -1}, "seed"),
+    ]:
         with pytest.raises(ValueError, match=match):
             RunConfig(**kw)
     with pytest.raises(ValueError, match="colour"):
@@ -248,8 +261,14 @@ def test_run_config_rejects_bad_values():
 
 def _cli(*args, **kw):
     env = {**os.environ, "QUADLAB_QUICK": "1"}
-    return subprocess.run([sys.executable, "-m", "quadlab.cli", *args], capture_output=True, text=True,
-                          env=env, cwd=kw.get("cwd", ROOT), timeout=kw.get("timeout", 120))
+    return subprocess.run(
+        [sys.executable, "-m", "quadlab.cli", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=kw.get("cwd", ROOT),
+        timeout=kw.get("timeout", 120),
+    )
 
 
 def test_cli_errors_name_the_bad_value(tmp_path):
@@ -283,9 +302,14 @@ def test_status_summary_counts_runs_and_reports_throughput():
 
     from quadlab.cli import _status_summary
 
-    table = pd.DataFrame({"state": ["done", "done", "partial", "missing"],
-                          "steps": [400_000, 400_000, 100_000, 0], "total_steps": [400_000] * 4,
-                          "wall_min": [90.0, 110.0, 25.0, 0.0]})
+    table = pd.DataFrame(
+        {
+            "state": ["done", "done", "partial", "missing"],
+            "steps": [400_000, 400_000, 100_000, 0],
+            "total_steps": [400_000] * 4,
+            "wall_min": [90.0, 110.0, 25.0, 0.0],
+        }
+    )
     lines = _status_summary(table, workers=2).splitlines()
     assert lines[0] == "4 runs: 2 done, 1 partial, 1 missing"
     # 900k steps in 225 run-minutes = 3.75 run-hours: 66.7 steps/s per run
@@ -294,8 +318,10 @@ def test_status_summary_counts_runs_and_reports_throughput():
     # 700k steps left at 2 x 66.7 steps/s: 5250 s
     assert lines[3] == "left: 700,000 steps, about 1.5 h of wall time at that rate with 2 runs at a time"
     nothing = table.assign(state="missing", steps=0, wall_min=0.0)
-    assert _status_summary(nothing).splitlines() == ["4 runs: 0 done, 0 partial, 4 missing",
-                                                     "steps trained: 0 of 1,600,000 (0 %)"]
+    assert _status_summary(nothing).splitlines() == [
+        "4 runs: 0 done, 0 partial, 4 missing",
+        "steps trained: 0 of 1,600,000 (0 %)",
+    ]
 
 
 def _grid_file(tmp_path, n=4, steps=1200):
@@ -303,19 +329,20 @@ def _grid_file(tmp_path, n=4, steps=1200):
     path.write_text(
         "import dataclasses\nfrom quadlab import RunConfig\n"
         f"CONFIGS = [dataclasses.replace(RunConfig(gait=g, seed=s).quick(), total_steps={steps})"
-        f" for s in range({n // 2}) for g in ('gallop', 'trot')]\n")
+        f" for s in range({n // 2}) for g in ('gallop', 'trot')]\n"
+    )
     return path
 
 
 def test_sweep_survives_sigkill_and_resumes(tmp_path):
     grid = _grid_file(tmp_path)
     results, cache = tmp_path / "results", tmp_path / "cache"
-    cmd = [sys.executable, "-m", "quadlab.cli", "sweep", str(grid), "--results", str(results),
-           "--cache", str(cache), "--workers", "2", "--no-progress"]
+    cmd = sweep_command(grid, results, cache, "--workers", "2", "--no-progress")
     # The grid file carries its own small budgets; quick mode would shrink them further.
     env = {**os.environ, "QUADLAB_QUICK": "0"}
-    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=env)
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env
+    )
     deadline = time.time() + 240
     try:
         while time.time() < deadline:
@@ -339,15 +366,17 @@ def test_sweep_survives_sigkill_and_resumes(tmp_path):
         verify_run(results / cfg.run_id)  # every run complete, no corrupt file
     for name, text in finished_before.items():  # none that had finished ran twice
         assert (results / name / "manifest.json").read_text() == text
-    resumed = [json.loads((results / c.run_id / "manifest.json").read_text())["timings"]["resumed_from_steps"]
-               for c in configs]
+    resumed = [
+        json.loads((results / c.run_id / "manifest.json").read_text())["timings"]["resumed_from_steps"] for c in configs
+    ]
     assert any(resumed), "at least one interrupted run resumed from its checkpoint"
     assert not list(results.glob(".*")), "no temporary folder is left"
     assert f"{len(configs) - len(finished_before)} runs trained" in r.stdout
     stamp = r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d[+-]\d{4} "  # every line is time-stamped
     lines = r.stdout.splitlines()
-    assert lines and all(re.match(stamp + r"(\S+: \d+ runs -> |done \S+ in \d+ s|\d+ runs trained)", line)
-                         for line in lines), r.stdout
+    assert lines and all(
+        re.match(stamp + r"(\S+: \d+ runs -> |done \S+ in \d+ s|\d+ runs trained)", line) for line in lines
+    ), r.stdout
 
 
 def _free_port():
@@ -366,18 +395,54 @@ def test_ray_backend_on_a_local_cluster(tmp_path):
     # Ray clusters require a token; the test makes its own, used by the cluster and the client.
     token = tmp_path / "ray_token"
     token.write_text(__import__("secrets").token_hex(32))
-    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "QUADLAB_QUICK": "0",
-           "RAY_AUTH_TOKEN_PATH": str(token), "RAY_AUTH_MODE": "token"}
-    start = subprocess.run([str(ray_bin), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
-                            "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"],
-                           capture_output=True, text=True, env=env, timeout=180)
+    env = {
+        **os.environ,
+        "RAY_USAGE_STATS_ENABLED": "0",
+        "QUADLAB_QUICK": "0",
+        "RAY_AUTH_TOKEN_PATH": str(token),
+        "RAY_AUTH_MODE": "token",
+    }
+    start = subprocess.run(
+        [
+            str(ray_bin),
+            "start",
+            "--head",
+            "--node-ip-address=127.0.0.1",
+            f"--port={port}",
+            "--num-cpus=2",
+            "--include-dashboard=false",
+            "--disable-usage-stats",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=180,
+    )
     assert start.returncode == 0, start.stderr
     try:
         grid = _grid_file(tmp_path, n=2, steps=400)
-        r = subprocess.run([sys.executable, "-m", "quadlab.cli", "sweep", str(grid), "--backend", "ray",
-                            "--address", f"127.0.0.1:{port}", "--results", str(tmp_path / "results"),
-                            "--cache", str(tmp_path / "cache")], capture_output=True, text=True,
-                           env=env, cwd=ROOT, timeout=300)
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "quadlab.cli",
+                "sweep",
+                str(grid),
+                "--backend",
+                "ray",
+                "--address",
+                f"127.0.0.1:{port}",
+                "--results",
+                str(tmp_path / "results"),
+                "--cache",
+                str(tmp_path / "cache"),
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=ROOT,
+            timeout=300,
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         from quadlab.runs.experiments import experiment_configs as grid_configs
 
@@ -399,4 +464,3 @@ def test_git_commit_is_the_code_imported_not_a_later_checkout(monkeypatch):
 
     monkeypatch.setattr(provenance.subprocess, "run", no_git)
     assert provenance.git_commit() == at_import
-

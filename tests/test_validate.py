@@ -14,17 +14,20 @@ def test_finite_number_accepts_numbers_and_returns_float(value):
     assert isinstance(out, float) and out == float(value)
 
 
-@pytest.mark.parametrize("value, kwargs, allowed", [
-    (-1, {"minimum": 0}, "a finite number >= 0"),
-    (0, {"above": 0}, "a finite number > 0"),
-    (1.5, {"above": 0, "maximum": 1}, "a finite number > 0 and <= 1"),
-    (1, {"above": 0, "below": 1}, "a finite number > 0 and < 1"),
-    (math.nan, {}, "a finite number"),
-    (math.inf, {"minimum": 0}, "a finite number >= 0"),
-    ("fast", {}, "a finite number"),
-    (None, {}, "a finite number"),
-    (True, {}, "a finite number"),
-])
+@pytest.mark.parametrize(
+    "value, kwargs, allowed",
+    [
+        (-1, {"minimum": 0}, "a finite number >= 0"),
+        (0, {"above": 0}, "a finite number > 0"),
+        (1.5, {"above": 0, "maximum": 1}, "a finite number > 0 and <= 1"),
+        (1, {"above": 0, "below": 1}, "a finite number > 0 and < 1"),
+        (math.nan, {}, "a finite number"),
+        (math.inf, {"minimum": 0}, "a finite number >= 0"),
+        ("fast", {}, "a finite number"),
+        (None, {}, "a finite number"),
+        (True, {}, "a finite number"),
+    ],
+)
 def test_finite_number_names_the_argument_the_rule_and_the_value(value, kwargs, allowed):
     with pytest.raises(ValueError) as err:
         finite_number("speed", value, **kwargs)

@@ -34,9 +34,14 @@ FILES = {
     "package/dist/font.woff2": b"font",
     "package/dist/sub/font.woff2": b"too deep for the pattern",
 }
-PKG = {"name": "@scope/demo", "version": "1.2.3", "license": "MIT", "target": "demo",
-       "keep": ["package/LICENSE", "package/es5/tex-mml-chtml.js", "package/es5/input/", "package/dist/*.woff2"],
-       "strip": "package/es5/"}
+PKG = {
+    "name": "@scope/demo",
+    "version": "1.2.3",
+    "license": "MIT",
+    "target": "demo",
+    "keep": ["package/LICENSE", "package/es5/tex-mml-chtml.js", "package/es5/input/", "package/dist/*.woff2"],
+    "strip": "package/es5/",
+}
 
 
 def test_unpack_keeps_only_the_listed_files(tmp_path):
@@ -73,8 +78,9 @@ def test_the_book_configuration_points_at_the_unpacked_files():
     config = yaml.safe_load((REPO / "_config.yml").read_text())["sphinx"]["config"]
     assert config["mathjax_path"] == fwa.MATHJAX_PATH
     widgets = list(config["nb_ipywidgets_js"])
-    assert widgets == [fwa.REQUIREJS_PATH, "widgets-offline.js", fwa.WIDGETS_PATH], \
+    assert widgets == [fwa.REQUIREJS_PATH, "widgets-offline.js", fwa.WIDGETS_PATH], (
         "RequireJS, then the bridge, then the manager"
+    )
     assert "book/_static" in config["html_static_path"]
     assert (REPO / "book" / "_static" / "widgets-offline.js").is_file()
     assert fwa.VENDOR == REPO / "book" / "_static" / "offline"

@@ -35,9 +35,10 @@ CONFIRMED, CONTRADICTED, NO_DATA = "confirmed", "contradicted", "no data"
 MIN_SEEDS_FOR_VERDICT = 3
 
 
-def verdict(lo: float, hi: float, expected_sign: int, n_seeds: int, null: float = 0.0,
-            min_seeds: int = MIN_SEEDS_FOR_VERDICT) -> str:
-    """"confirmed" if the CI ``[lo, hi]`` lies beyond ``null`` on the expected side,
+def verdict(
+    lo: float, hi: float, expected_sign: int, n_seeds: int, null: float = 0.0, min_seeds: int = MIN_SEEDS_FOR_VERDICT
+) -> str:
+    """ "confirmed" if the CI ``[lo, hi]`` lies beyond ``null`` on the expected side,
     "contradicted" if it lies beyond it on the other side, else "not resolved with N seeds";
     also "not resolved with N seeds" whatever the CI while ``n_seeds < min_seeds`` (a partial
     sweep), and "no data" without a number."""
@@ -54,13 +55,33 @@ def verdict(lo: float, hi: float, expected_sign: int, n_seeds: int, null: float 
     return unresolved
 
 
-def _claim_row(claim: str, experiment: str, metric: str, statistic: str, comparison: str,
-               expected_sign: int, est: tuple[float, float, float], n_a: int, n_b: int,
-               null: float = 0.0) -> dict[str, Any]:
+def _claim_row(
+    claim: str,
+    experiment: str,
+    metric: str,
+    statistic: str,
+    comparison: str,
+    expected_sign: int,
+    est: tuple[float, float, float],
+    n_a: int,
+    n_b: int,
+    null: float = 0.0,
+) -> dict[str, Any]:
     effect, lo, hi = est  # the verdict is added by claims_table, which knows min_seeds
-    return {"claim": claim, "experiment": experiment, "metric": metric, "statistic": statistic,
-            "comparison": comparison, "expected_sign": expected_sign, "null": null,
-            "effect": effect, "ci_lo": lo, "ci_hi": hi, "n_runs_a": n_a, "n_runs_b": n_b}
+    return {
+        "claim": claim,
+        "experiment": experiment,
+        "metric": metric,
+        "statistic": statistic,
+        "comparison": comparison,
+        "expected_sign": expected_sign,
+        "null": null,
+        "effect": effect,
+        "ci_lo": lo,
+        "ci_hi": hi,
+        "n_runs_a": n_a,
+        "n_runs_b": n_b,
+    }
 
 
 def _short(condition: str) -> str:
@@ -70,22 +91,50 @@ def _short(condition: str) -> str:
     return f"{gait} {speed}" + ("" if springs == "default" else f" {springs}")
 
 
-def _per_run_diff(claim: str, experiment: str, per_run: pd.DataFrame, column: str, metric: str,
-                  a: str, b: str, sign: int, n_boot: int, seed: int) -> dict[str, Any]:
+def _per_run_diff(
+    claim: str,
+    experiment: str,
+    per_run: pd.DataFrame,
+    column: str,
+    metric: str,
+    a: str,
+    b: str,
+    sign: int,
+    n_boot: int,
+    seed: int,
+) -> dict[str, Any]:
     va = per_run.loc[per_run["condition"] == a, column].dropna().to_numpy()
     vb = per_run.loc[per_run["condition"] == b, column].dropna().to_numpy()
     est = bootstrap_diff(va, vb, n_boot=n_boot, seed=seed)
-    return _claim_row(claim, experiment, metric, column, f"{_short(a)} - {_short(b)}", sign, est,
-                      len(va), len(vb))
+    return _claim_row(claim, experiment, metric, column, f"{_short(a)} - {_short(b)}", sign, est, len(va), len(vb))
 
 
-def _final_diff(claim: str, experiment: str, history: pd.DataFrame, metric: str, a: str, b: str,
-                sign: int, window: int, n_boot: int, seed: int) -> dict[str, Any]:
+def _final_diff(
+    claim: str,
+    experiment: str,
+    history: pd.DataFrame,
+    metric: str,
+    a: str,
+    b: str,
+    sign: int,
+    window: int,
+    n_boot: int,
+    seed: int,
+) -> dict[str, Any]:
     fv = final_values(history, metric, window)
     fa, fb = fv[fv["condition"] == a], fv[fv["condition"] == b]
     est = hierarchical_bootstrap_diff(fa, fb, n_boot=n_boot, seed=seed)
-    return _claim_row(claim, experiment, metric, "final", f"{_short(a)} - {_short(b)}", sign, est,
-                      fa["run_id"].nunique(), fb["run_id"].nunique())
+    return _claim_row(
+        claim,
+        experiment,
+        metric,
+        "final",
+        f"{_short(a)} - {_short(b)}",
+        sign,
+        est,
+        fa["run_id"].nunique(),
+        fb["run_id"].nunique(),
+    )
 
 
 def _condition_of(run_id: str, history: pd.DataFrame) -> str:
@@ -95,33 +144,64 @@ def _condition_of(run_id: str, history: pd.DataFrame) -> str:
     return run_id.rsplit("-", 2)[0]  # run ids are "<condition>-s<seed>-<hash>"
 
 
-def _gait_fraction_rows(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]],
-                        n_boot: int, seed: int) -> list[dict[str, Any]]:
+def _gait_fraction_rows(
+    history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]], n_boot: int, seed: int
+) -> list[dict[str, Any]]:
     labels = gait_labels(rollouts)
     labels["condition"] = [_condition_of(r, history) for r in labels["run_id"]]
     specs = [
-        ("gallop specification gives a bound (or pronk)", "gallop-v3-default",
-         lambda lab: lab in INTENDED_GAITS["gallop"], "bound or pronk"),
-        ("trot specification gives a trot-like gait", "trot-v3-default",
-         lambda lab: lab in INTENDED_GAITS["trot"], "trot-like"),
-        ("no specification gives no single clean symmetric gait", "none-v3-default",
-         lambda lab: lab not in CLEAN_SYMMETRIC_GAITS, "not bound/pronk/trot-like"),
+        (
+            "gallop specification gives a bound (or pronk)",
+            "gallop-v3-default",
+            lambda lab: lab in INTENDED_GAITS["gallop"],
+            "bound or pronk",
+        ),
+        (
+            "trot specification gives a trot-like gait",
+            "trot-v3-default",
+            lambda lab: lab in INTENDED_GAITS["trot"],
+            "trot-like",
+        ),
+        (
+            "no specification gives no single clean symmetric gait",
+            "none-v3-default",
+            lambda lab: lab not in CLEAN_SYMMETRIC_GAITS,
+            "not bound/pronk/trot-like",
+        ),
     ]
     rows = []
     for claim, condition, is_hit, what in specs:
         g = labels[labels["condition"] == condition]
-        frame = pd.DataFrame({"run_id": g["run_id"], "episode": g["episode"],
-                              "value": [float(is_hit(lab)) for lab in g["label"]]})
+        frame = pd.DataFrame(
+            {"run_id": g["run_id"], "episode": g["episode"], "value": [float(is_hit(lab)) for lab in g["label"]]}
+        )
         est = hierarchical_bootstrap(frame, n_boot=n_boot, seed=seed)
         n = g["run_id"].nunique()
-        rows.append(_claim_row(claim, "gait-spec", "gait label", "fraction",
-                               f"{_short(condition)} episodes: {what}", +1, est, n, n, null=0.5))
+        rows.append(
+            _claim_row(
+                claim,
+                "gait-spec",
+                "gait label",
+                "fraction",
+                f"{_short(condition)} episodes: {what}",
+                +1,
+                est,
+                n,
+                n,
+                null=0.5,
+            )
+        )
     return rows
 
 
-def claims_table(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]] | None = None,
-                 window: int = 10, n_boot: int = 10_000, seed: int = 0,
-                 min_seeds: int = MIN_SEEDS_FOR_VERDICT) -> pd.DataFrame:
+def claims_table(
+    history: pd.DataFrame,
+    rollouts: Mapping[str, Sequence[Rollout]] | None = None,
+    window: int = 10,
+    n_boot: int = 10_000,
+    seed: int = 0,
+    min_seeds: int = MIN_SEEDS_FOR_VERDICT,
+) -> pd.DataFrame:
     """One row per claim of the paper, with the effect, its 95 % CI and a verdict.
 
     Columns: ``claim, experiment, metric, statistic, comparison, expected_sign, null, effect,
@@ -160,32 +240,118 @@ def claims_table(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]
     gallop5, trot5 = "gallop-v5-default", "trot-v5-default"
     smin, smax = "gallop-v3-min", "gallop-v3-max"
     for spec, name in ((gallop3, "gallop"), (trot3, "trot")):
-        rows.append(_per_run_diff(f"{name} specification speeds up learning (AUC)", "gait-spec", conv,
-                                  "auc", "distance", spec, none, +1, n_boot, seed))
+        rows.append(
+            _per_run_diff(
+                f"{name} specification speeds up learning (AUC)",
+                "gait-spec",
+                conv,
+                "auc",
+                "distance",
+                spec,
+                none,
+                +1,
+                n_boot,
+                seed,
+            )
+        )
     for spec, name in ((gallop3, "gallop"), (trot3, "trot")):
-        rows.append(_per_run_diff(f"{name} specification reaches 90 % of its final distance sooner",
-                                  "gait-spec", conv, "steps_to_fraction", "distance", none, spec, +1,
-                                  n_boot, seed))
+        rows.append(
+            _per_run_diff(
+                f"{name} specification reaches 90 % of its final distance sooner",
+                "gait-spec",
+                conv,
+                "steps_to_fraction",
+                "distance",
+                none,
+                spec,
+                +1,
+                n_boot,
+                seed,
+            )
+        )
     if rollouts is not None:
         rows.extend(_gait_fraction_rows(history, rollouts, n_boot, seed))
-    rows.append(_final_diff("trot runs slightly farther than gallop at speed 3", "trot-gallop",
-                            history, "distance", trot3, gallop3, +1, window, n_boot, seed))
-    rows.append(_final_diff("gallop runs farther than trot at speed 5", "trot-gallop",
-                            history, "distance", gallop5, trot5, +1, window, n_boot, seed))
+    rows.append(
+        _final_diff(
+            "trot runs slightly farther than gallop at speed 3",
+            "trot-gallop",
+            history,
+            "distance",
+            trot3,
+            gallop3,
+            +1,
+            window,
+            n_boot,
+            seed,
+        )
+    )
+    rows.append(
+        _final_diff(
+            "gallop runs farther than trot at speed 5",
+            "trot-gallop",
+            history,
+            "distance",
+            gallop5,
+            trot5,
+            +1,
+            window,
+            n_boot,
+            seed,
+        )
+    )
     for metric in ("energy_index", "energy_per_metre", "cost_of_transport"):
         for g, t, speed in ((gallop3, trot3, 3), (gallop5, trot5, 5)):
-            rows.append(_final_diff(f"gallop uses less energy than trot at speed {speed}", "trot-gallop",
-                                    history, metric, g, t, -1, window, n_boot, seed))
-    for a, b, what in ((smax, smin, "max than min"), (smax, gallop3, "max than default"),
-                       (gallop3, smin, "default than min")):
-        rows.append(_final_diff(f"more spring effect runs farther ({what})", "springs",
-                                history, "distance", a, b, +1, window, n_boot, seed))
+            rows.append(
+                _final_diff(
+                    f"gallop uses less energy than trot at speed {speed}",
+                    "trot-gallop",
+                    history,
+                    metric,
+                    g,
+                    t,
+                    -1,
+                    window,
+                    n_boot,
+                    seed,
+                )
+            )
+    for a, b, what in (
+        (smax, smin, "max than min"),
+        (smax, gallop3, "max than default"),
+        (gallop3, smin, "default than min"),
+    ):
+        rows.append(
+            _final_diff(
+                f"more spring effect runs farther ({what})",
+                "springs",
+                history,
+                "distance",
+                a,
+                b,
+                +1,
+                window,
+                n_boot,
+                seed,
+            )
+        )
     for metric in ("energy_index", "energy_per_metre", "cost_of_transport"):
-        rows.append(_final_diff("more spring effect uses less energy (max than min)", "springs",
-                                history, metric, smax, smin, -1, window, n_boot, seed))
+        rows.append(
+            _final_diff(
+                "more spring effect uses less energy (max than min)",
+                "springs",
+                history,
+                metric,
+                smax,
+                smin,
+                -1,
+                window,
+                n_boot,
+                seed,
+            )
+        )
     out = pd.DataFrame(rows)
-    out["verdict"] = [verdict(r.ci_lo, r.ci_hi, r.expected_sign, min(r.n_runs_a, r.n_runs_b),
-                              r.null, min_seeds) for r in out.itertuples()]
+    out["verdict"] = [
+        verdict(r.ci_lo, r.ci_hi, r.expected_sign, min(r.n_runs_a, r.n_runs_b), r.null, min_seeds)
+        for r in out.itertuples()
+    ]
     return out
-
-

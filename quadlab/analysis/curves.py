@@ -42,8 +42,7 @@ def per_run_curves(history: pd.DataFrame, metric: str) -> pd.DataFrame:
     cols = [c for c in _RUN_COLUMNS if c in history.columns]
     if history.empty:
         return pd.DataFrame(columns=[*cols, "timesteps", "value"])
-    curves = (history.groupby([*cols, "timesteps"], sort=True, dropna=False)[metric]
-              .mean().rename("value").reset_index())
+    curves = history.groupby([*cols, "timesteps"], sort=True, dropna=False)[metric].mean().rename("value").reset_index()
     return curves.sort_values(["run_id", "timesteps"], ignore_index=True)
 
 
@@ -115,8 +114,13 @@ def final_values(history: pd.DataFrame, metric: str, window: int = 10) -> pd.Dat
 # --------------------------------------------------------------------------- convergence
 
 
-def steps_to_fraction(timesteps: Sequence[float], values: Sequence[float], final: float,
-                      fraction: float = 0.9, smooth: int = SMOOTH_EVALUATIONS) -> float:
+def steps_to_fraction(
+    timesteps: Sequence[float],
+    values: Sequence[float],
+    final: float,
+    fraction: float = 0.9,
+    smooth: int = SMOOTH_EVALUATIONS,
+) -> float:
     """First timestep at which the curve, smoothed by a centred rolling mean of ``smooth``
     evaluations, has covered ``fraction`` of the way to ``final``.
 
@@ -139,8 +143,9 @@ def steps_to_fraction(timesteps: Sequence[float], values: Sequence[float], final
     return float(t[hits[0]]) if hits.size else math.nan
 
 
-def convergence(history: pd.DataFrame, metric: str = "distance", fraction: float = 0.9,
-                window: int = 10) -> pd.DataFrame:
+def convergence(
+    history: pd.DataFrame, metric: str = "distance", fraction: float = 0.9, window: int = 10
+) -> pd.DataFrame:
     """Per run: ``final`` (mean of the curve's last ``window`` evaluations),
     ``steps_to_fraction`` (see :func:`steps_to_fraction`; smaller is faster) and ``auc`` (the
     mean of the per-run curve over all its evaluations: the area under the learning curve
@@ -157,18 +162,30 @@ def convergence(history: pd.DataFrame, metric: str = "distance", fraction: float
         if c.empty:
             continue
         final = float(c["value"].iloc[-window:].mean())
-        rows.append({
-            "run_id": run_id, "condition": c["condition"].iloc[0], "seed": c["seed"].iloc[0],
-            "n_evaluations": len(c), "start": float(c["value"].iloc[0]), "final": final,
-            "steps_to_fraction": steps_to_fraction(c["timesteps"], c["value"], final, fraction),
-            "auc": float(c["value"].mean()),
-        })
+        rows.append(
+            {
+                "run_id": run_id,
+                "condition": c["condition"].iloc[0],
+                "seed": c["seed"].iloc[0],
+                "n_evaluations": len(c),
+                "start": float(c["value"].iloc[0]),
+                "final": final,
+                "steps_to_fraction": steps_to_fraction(c["timesteps"], c["value"], final, fraction),
+                "auc": float(c["value"].mean()),
+            }
+        )
     return pd.DataFrame(rows, columns=columns)
 
 
-def convergence_summary(history: pd.DataFrame, metric: str = "distance", fraction: float = 0.9,
-                        window: int = 10, n_boot: int = 10_000, level: float = 0.95,
-                        seed: int = 0) -> pd.DataFrame:
+def convergence_summary(
+    history: pd.DataFrame,
+    metric: str = "distance",
+    fraction: float = 0.9,
+    window: int = 10,
+    n_boot: int = 10_000,
+    level: float = 0.95,
+    seed: int = 0,
+) -> pd.DataFrame:
     """Per condition: the mean across seeds of ``final``, ``steps_to_fraction`` and ``auc``
     with a percentile-bootstrap CI over seeds (columns ``<name>``, ``<name>_lo``,
     ``<name>_hi``), and ``n_seeds``. Runs that never reached the fraction are left out of
@@ -176,8 +193,11 @@ def convergence_summary(history: pd.DataFrame, metric: str = "distance", fractio
     per_run = convergence(history, metric, fraction, window)
     rows = []
     for condition, g in per_run.groupby("condition", sort=True):
-        row: dict[str, Any] = {"condition": condition, "n_seeds": len(g),
-                               "n_reached": int(g["steps_to_fraction"].notna().sum())}
+        row: dict[str, Any] = {
+            "condition": condition,
+            "n_seeds": len(g),
+            "n_reached": int(g["steps_to_fraction"].notna().sum()),
+        }
         for name in ("final", "steps_to_fraction", "auc"):
             est, lo, hi = bootstrap_ci(g[name].to_numpy(), n_boot=n_boot, level=level, seed=seed)
             row.update({name: est, f"{name}_lo": lo, f"{name}_hi": hi})
@@ -186,8 +206,9 @@ def convergence_summary(history: pd.DataFrame, metric: str = "distance", fractio
     return pd.DataFrame(rows, columns=["condition", "n_seeds", "n_reached", *names])
 
 
-def late_change(history: pd.DataFrame, metric: str = "distance", steps: int = 100_000,
-                window: int = 10) -> pd.DataFrame:
+def late_change(
+    history: pd.DataFrame, metric: str = "distance", steps: int = 100_000, window: int = 10
+) -> pd.DataFrame:
     """Is a run still improving? Per run, ``earlier`` is the mean of its curve over the last
     ``window`` evaluations at least ``steps`` before its final evaluation, ``final`` the mean of
     its last ``window`` evaluations, and ``change`` the relative change ``final / earlier - 1``.
@@ -207,9 +228,14 @@ def late_change(history: pd.DataFrame, metric: str = "distance", steps: int = 10
         earlier = float(before["value"].iloc[-window:].mean()) if len(before) else math.nan
         final = float(c["value"].iloc[-window:].mean())
         change = final / earlier - 1 if earlier else math.nan
-        rows.append({"run_id": run_id, "condition": c["condition"].iloc[0],
-                     "seed": c["seed"].iloc[0], "earlier": earlier, "final": final,
-                     "change": change})
+        rows.append(
+            {
+                "run_id": run_id,
+                "condition": c["condition"].iloc[0],
+                "seed": c["seed"].iloc[0],
+                "earlier": earlier,
+                "final": final,
+                "change": change,
+            }
+        )
     return pd.DataFrame(rows, columns=columns)
-
-

@@ -23,12 +23,16 @@ def load_rollouts_by_run(configs: Iterable[RunConfig], results_dir: str | Path) 
     are skipped."""
     from quadlab.runs.results import load_final_rollouts
 
-    return {cfg.run_id: load_final_rollouts(cfg, results_dir) for cfg in configs
-            if (Path(results_dir) / cfg.run_id).exists()}
+    return {
+        cfg.run_id: load_final_rollouts(cfg, results_dir)
+        for cfg in configs
+        if (Path(results_dir) / cfg.run_id).exists()
+    }
 
 
-def gait_table(rollouts_by_run: Mapping[str, Sequence[Rollout]],
-               configs: Iterable[RunConfig] | Mapping[str, RunConfig]) -> pd.DataFrame:
+def gait_table(
+    rollouts_by_run: Mapping[str, Sequence[Rollout]], configs: Iterable[RunConfig] | Mapping[str, RunConfig]
+) -> pd.DataFrame:
     """Per run: ``run_id, condition, seed, n_episodes, labels`` (each final episode's gait label,
     comma-separated), ``majority`` (the most common label; ties go to the first episode's),
     ``majority_fraction``, mean duty factors ``duty_LF`` ... ``duty_RH``, circular-mean lags
@@ -48,7 +52,8 @@ def gait_table(rollouts_by_run: Mapping[str, Sequence[Rollout]],
             "run_id": run_id,
             "condition": cfg.condition if cfg is not None else run_id.rsplit("-", 2)[0],
             "seed": cfg.seed if cfg is not None else math.nan,
-            "n_episodes": len(records), "labels": ", ".join(labels),
+            "n_episodes": len(records),
+            "labels": ", ".join(labels),
         }
         if labels:
             counts = Counter(labels)
@@ -73,6 +78,9 @@ def gait_labels(rollouts: Mapping[str, Sequence[Rollout]]) -> pd.DataFrame:
     :func:`quadlab.measure.metrics.episode_record`, i.e. of the whole episode)."""
     from quadlab.measure.metrics import episode_record
 
-    rows = [{"run_id": run_id, "episode": k, "label": episode_record(r)["label"]}
-            for run_id, rs in rollouts.items() for k, r in enumerate(rs)]
+    rows = [
+        {"run_id": run_id, "episode": k, "label": episode_record(r)["label"]}
+        for run_id, rs in rollouts.items()
+        for k, r in enumerate(rs)
+    ]
     return pd.DataFrame(rows, columns=["run_id", "episode", "label"])

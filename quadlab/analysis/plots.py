@@ -62,10 +62,17 @@ STATISTIC_TITLES: dict[str, str] = {
 }
 
 FIGURE_2 = {"none-v3-default": "no specification", "trot-v3-default": "trot", "gallop-v3-default": "gallop"}
-FIGURE_4 = {"trot-v3-default": "trot, v = 3", "trot-v5-default": "trot, v = 5",
-            "gallop-v3-default": "gallop, v = 3", "gallop-v5-default": "gallop, v = 5"}
-FIGURE_5 = {"gallop-v3-min": "minimum spring effect", "gallop-v3-default": "default spring effect",
-            "gallop-v3-max": "maximum spring effect"}
+FIGURE_4 = {
+    "trot-v3-default": "trot, v = 3",
+    "trot-v5-default": "trot, v = 5",
+    "gallop-v3-default": "gallop, v = 3",
+    "gallop-v5-default": "gallop, v = 5",
+}
+FIGURE_5 = {
+    "gallop-v3-min": "minimum spring effect",
+    "gallop-v3-default": "default spring effect",
+    "gallop-v3-max": "maximum spring effect",
+}
 DEFAULT_METRICS = ("distance", "energy_index")
 DPI = 150
 
@@ -78,11 +85,14 @@ def metric_label(metric: str) -> str:
 # --------------------------------------------------------------------------- learning curves
 
 
-def plot_learning_curves(history: pd.DataFrame, conditions: Sequence[str],
-                         metrics: Sequence[str] = DEFAULT_METRICS,
-                         labels: Sequence[str] | Mapping[str, str] | None = None,
-                         colors: Sequence[str] | Mapping[str, str] | None = None,
-                         title: str | None = None) -> Figure:
+def plot_learning_curves(
+    history: pd.DataFrame,
+    conditions: Sequence[str],
+    metrics: Sequence[str] = DEFAULT_METRICS,
+    labels: Sequence[str] | Mapping[str, str] | None = None,
+    colors: Sequence[str] | Mapping[str, str] | None = None,
+    title: str | None = None,
+) -> Figure:
     """Learning curves of ``conditions``: one row of axes per metric (performance on top,
     energy below, as in the paper), the mean over seeds as a line and mean +- std as a band.
 
@@ -109,26 +119,34 @@ def plot_learning_curves(history: pd.DataFrame, conditions: Sequence[str],
             drawn = True
             x = c["timesteps"].to_numpy(dtype=float) / 1000
             n = int(history.loc[history["condition"] == cond, "run_id"].nunique())
-            ax.plot(x, c["mean"], color=colors_by[cond], lw=1.5,
-                    label=f"{labels_by[cond]} (n = {n} seed{'s' if n != 1 else ''})")
-            ax.fill_between(x, c["lo"].to_numpy(dtype=float), c["hi"].to_numpy(dtype=float),
-                            color=colors_by[cond], alpha=0.2, lw=0)
+            ax.plot(
+                x,
+                c["mean"],
+                color=colors_by[cond],
+                lw=1.5,
+                label=f"{labels_by[cond]} (n = {n} seed{'s' if n != 1 else ''})",
+            )
+            ax.fill_between(
+                x, c["lo"].to_numpy(dtype=float), c["hi"].to_numpy(dtype=float), color=colors_by[cond], alpha=0.2, lw=0
+            )
         ax.set_ylabel(metric_label(metric))
         ax.grid(alpha=0.3)
     if drawn:
         axes[0].legend(fontsize="small", loc="best")
     else:
         for ax in axes:
-            ax.text(0.5, 0.5, "no finished runs", transform=ax.transAxes, ha="center", va="center",
-                    color=UNRESOLVED_COLOUR)
+            ax.text(
+                0.5, 0.5, "no finished runs", transform=ax.transAxes, ha="center", va="center", color=UNRESOLVED_COLOUR
+            )
     axes[-1].set_xlabel("training steps (thousands)")
     if title:
         fig.suptitle(title)
     return fig
 
 
-def _by_condition(conditions: Sequence[str], given: Sequence[str] | Mapping[str, str] | None,
-                  default: list[str]) -> dict[str, str]:
+def _by_condition(
+    conditions: Sequence[str], given: Sequence[str] | Mapping[str, str] | None, default: list[str]
+) -> dict[str, str]:
     if given is None:
         return dict(zip(conditions, default))
     if isinstance(given, Mapping):
@@ -140,20 +158,33 @@ def _by_condition(conditions: Sequence[str], given: Sequence[str] | Mapping[str,
 
 def figure_2(history: pd.DataFrame, metrics: Sequence[str] = DEFAULT_METRICS) -> Figure:
     """Paper Fig. 2: no specification (blue), trot (orange) and gallop (green) at speed 3."""
-    return plot_learning_curves(history, list(FIGURE_2), metrics, labels=FIGURE_2,
-                                colors=PAPER_COLOURS[:3], title="Gait mode specification (v = 3)")
+    return plot_learning_curves(
+        history,
+        list(FIGURE_2),
+        metrics,
+        labels=FIGURE_2,
+        colors=PAPER_COLOURS[:3],
+        title="Gait mode specification (v = 3)",
+    )
 
 
 def figure_4(history: pd.DataFrame, metrics: Sequence[str] = DEFAULT_METRICS) -> Figure:
     """Paper Fig. 4: trot v3 (blue), trot v5 (orange), gallop v3 (green), gallop v5 (red)."""
-    return plot_learning_curves(history, list(FIGURE_4), metrics, labels=FIGURE_4,
-                                colors=PAPER_COLOURS, title="Trot and gallop at two speeds")
+    return plot_learning_curves(
+        history, list(FIGURE_4), metrics, labels=FIGURE_4, colors=PAPER_COLOURS, title="Trot and gallop at two speeds"
+    )
 
 
 def figure_5(history: pd.DataFrame, metrics: Sequence[str] = DEFAULT_METRICS) -> Figure:
     """Paper Fig. 5: minimum (blue), default (orange), maximum (green) spring effect; gallop, v3."""
-    return plot_learning_curves(history, list(FIGURE_5), metrics, labels=FIGURE_5,
-                                colors=PAPER_COLOURS[:3], title="Joint-spring effect (gallop, v = 3)")
+    return plot_learning_curves(
+        history,
+        list(FIGURE_5),
+        metrics,
+        labels=FIGURE_5,
+        colors=PAPER_COLOURS[:3],
+        title="Joint-spring effect (gallop, v = 3)",
+    )
 
 
 # --------------------------------------------------------------------------- gait diagrams
@@ -164,13 +195,16 @@ def _gait_caption(record: Mapping[str, float | str]) -> str:
         return f"{x:.2f}" if isinstance(x, (int, float)) and math.isfinite(x) else "–"
 
     duty = " ".join(f"{f} {fmt(record[f'duty_{f}'])}" for f in ("LF", "RF", "LH", "RH"))
-    lags = (f"fore L→R {fmt(record['lag_fore_lr'])}, hind L→R {fmt(record['lag_hind_lr'])}, "
-            f"hind→fore {fmt(record['lag_fore_hind'])}, LF→RH {fmt(record['lag_diagonal'])}")
+    lags = (
+        f"fore L→R {fmt(record['lag_fore_lr'])}, hind L→R {fmt(record['lag_hind_lr'])}, "
+        f"hind→fore {fmt(record['lag_fore_hind'])}, LF→RH {fmt(record['lag_diagonal'])}"
+    )
     return f"duty {duty}; lags {lags}"
 
 
-def figure_3(rollouts_by_condition: Mapping[str, Rollout], seconds: float = 3.0,
-             labels: Mapping[str, str] | None = None) -> Figure:
+def figure_3(
+    rollouts_by_condition: Mapping[str, Rollout], seconds: float = 3.0, labels: Mapping[str, str] | None = None
+) -> Figure:
     """Paper Fig. 3: one gait diagram per condition over the last ``seconds`` of an episode.
 
     Each title gives the gait label of the whole episode (:func:`quadlab.measure.metrics.episode_record`),
@@ -191,8 +225,7 @@ def figure_3(rollouts_by_condition: Mapping[str, Rollout], seconds: float = 3.0,
         plot_gait_diagram(r.foot_contact, r.dt, ax=ax, t_start=max(0.0, t_end - seconds), t_end=t_end)
         name = (labels or {}).get(cond, cond)
         ax.set_title(f"{name}: {record['label']}\n{_gait_caption(record)}", fontsize="small")
-    fig.suptitle("Gait diagrams of the final policies (stance bars; left orange, right blue)",
-                 fontsize="medium")
+    fig.suptitle("Gait diagrams of the final policies (stance bars; left orange, right blue)", fontsize="medium")
     return fig
 
 
@@ -217,11 +250,12 @@ def plot_claims(claims: pd.DataFrame) -> Figure:
         ax.set_title(f"{STATISTIC_TITLES.get(stat, stat)}: {metric_label(metric)}", fontsize="small", loc="left")
     from matplotlib.lines import Line2D
 
-    handles = [Line2D([], [], color=c, marker="o", ls="", label=v)
-               for v, c in (*VERDICT_COLOURS.items(), ("not resolved", UNRESOLVED_COLOUR))]
+    handles = [
+        Line2D([], [], color=c, marker="o", ls="", label=v)
+        for v, c in (*VERDICT_COLOURS.items(), ("not resolved", UNRESOLVED_COLOUR))
+    ]
     fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize="small", frameon=False)
-    fig.suptitle("Claims of the paper: effect and 95 % bootstrap CI (arrow: expected side)",
-                 fontsize="medium")
+    fig.suptitle("Claims of the paper: effect and 95 % bootstrap CI (arrow: expected side)", fontsize="medium")
     return fig
 
 
@@ -269,12 +303,10 @@ _EXPERIMENT_FIGURES: dict[str, tuple[str, ...]] = {
     "springs": ("figure_5",),
     "paper": ("figure_2", "figure_3", "figure_4", "figure_5", "claims"),
 }
-_CURVE_FIGURES = {"figure_2": (figure_2, FIGURE_2), "figure_4": (figure_4, FIGURE_4),
-                  "figure_5": (figure_5, FIGURE_5)}
+_CURVE_FIGURES = {"figure_2": (figure_2, FIGURE_2), "figure_4": (figure_4, FIGURE_4), "figure_5": (figure_5, FIGURE_5)}
 
 
-def _first_rollouts(configs, history: pd.DataFrame, conditions: Sequence[str],
-                    results_dir: Path) -> dict[str, Rollout]:
+def _first_rollouts(configs, history: pd.DataFrame, conditions: Sequence[str], results_dir: Path) -> dict[str, Rollout]:
     """The first final episode of the lowest-seed finished run of each condition."""
     from quadlab.runs.results import load_final_rollouts
 
@@ -289,8 +321,9 @@ def _first_rollouts(configs, history: pd.DataFrame, conditions: Sequence[str],
     return out
 
 
-def experiment_figures(experiment: str, results_dir: str | Path, out_dir: str | Path,
-                       quick: bool | None = None) -> list[Path]:
+def experiment_figures(
+    experiment: str, results_dir: str | Path, out_dir: str | Path, quick: bool | None = None
+) -> list[Path]:
     """Draw the figures of an experiment from its finished runs and write them as PNG files.
 
     "gait-spec": ``figure_2.png`` and ``figure_3.png``; "trot-gallop": ``figure_4.png``;
@@ -316,8 +349,10 @@ def experiment_figures(experiment: str, results_dir: str | Path, out_dir: str | 
 
     names = _EXPERIMENT_FIGURES.get(experiment)
     if names is None:  # a user grid: every condition in one figure
-        write(plot_learning_curves(history, list(dict.fromkeys(c.condition for c in configs)),
-                                   title=str(experiment)), "learning_curves")
+        write(
+            plot_learning_curves(history, list(dict.fromkeys(c.condition for c in configs)), title=str(experiment)),
+            "learning_curves",
+        )
         return paths
     for name in names:
         if name in _CURVE_FIGURES:

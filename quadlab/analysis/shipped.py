@@ -118,10 +118,15 @@ class ExperimentResults:
         for c in self.finished:
             t = read_manifest(self.results_dir / c.run_id).get("timings", {})
             wall = t.get("train_wall_s")
-            rows.append({"condition": c.condition, "seed": c.seed,
-                         "train_minutes": wall / 60 if wall else math.nan,
-                         "steps_per_s": t.get("steps_per_s") or math.nan,
-                         "torch_threads": t.get("torch_threads")})
+            rows.append(
+                {
+                    "condition": c.condition,
+                    "seed": c.seed,
+                    "train_minutes": wall / 60 if wall else math.nan,
+                    "steps_per_s": t.get("steps_per_s") or math.nan,
+                    "torch_threads": t.get("torch_threads"),
+                }
+            )
         return pd.DataFrame(rows, columns=["condition", "seed", "train_minutes", "steps_per_s", "torch_threads"])
 
     def status(self, cache_dir: str | Path | None = None) -> pd.DataFrame:
@@ -130,8 +135,9 @@ class ExperimentResults:
         from quadlab.runs.results import run_state
 
         # strict=False: one corrupt run is a row of its own, not an error that hides the others
-        rows = [run_state(c, self.results_dir, Path(cache_dir) if cache_dir else None, strict=False)
-                for c in self.configs]
+        rows = [
+            run_state(c, self.results_dir, Path(cache_dir) if cache_dir else None, strict=False) for c in self.configs
+        ]
         return pd.DataFrame(rows).drop(columns=["run_id"])
 
     def status_grid(self, cache_dir: str | Path | None = None) -> pd.DataFrame:

@@ -38,8 +38,7 @@ def _clean(values: Iterable[float]) -> np.ndarray:
     return v[np.isfinite(v)]
 
 
-def _resampled_statistic(v: np.ndarray, statistic: Callable, n_boot: int,
-                         rng: np.random.Generator) -> np.ndarray:
+def _resampled_statistic(v: np.ndarray, statistic: Callable, n_boot: int, rng: np.random.Generator) -> np.ndarray:
     idx = rng.integers(0, v.size, size=(n_boot, v.size))
     try:  # numpy reductions take axis=; anything else is applied replicate by replicate
         reps = np.asarray(statistic(v[idx], axis=1), dtype=float)
@@ -50,8 +49,9 @@ def _resampled_statistic(v: np.ndarray, statistic: Callable, n_boot: int,
     return np.array([statistic(v[i]) for i in idx], dtype=float)
 
 
-def bootstrap_ci(values: Iterable[float], statistic: Callable = np.mean, n_boot: int = 10_000,
-                 level: float = 0.95, seed: int = 0) -> tuple[float, float, float]:
+def bootstrap_ci(
+    values: Iterable[float], statistic: Callable = np.mean, n_boot: int = 10_000, level: float = 0.95, seed: int = 0
+) -> tuple[float, float, float]:
     """``(estimate, lo, hi)``: ``statistic`` of ``values`` and its percentile-bootstrap
     confidence interval at ``level``. Non-finite values are dropped; no values give NaNs and
     one value gives a zero-width interval."""
@@ -64,8 +64,9 @@ def bootstrap_ci(values: Iterable[float], statistic: Callable = np.mean, n_boot:
     return (estimate, *_percentiles(reps, level))
 
 
-def bootstrap_diff(a: Iterable[float], b: Iterable[float], n_boot: int = 10_000, level: float = 0.95,
-                   seed: int = 0) -> tuple[float, float, float]:
+def bootstrap_diff(
+    a: Iterable[float], b: Iterable[float], n_boot: int = 10_000, level: float = 0.95, seed: int = 0
+) -> tuple[float, float, float]:
     """``(estimate, lo, hi)`` of ``mean(a) - mean(b)`` for two independent samples (e.g. one
     value per seed), each resampled with replacement on its own. NaNs if either is empty."""
     _check_boot(n_boot, level)
@@ -73,7 +74,7 @@ def bootstrap_diff(a: Iterable[float], b: Iterable[float], n_boot: int = 10_000,
     if va.size == 0 or vb.size == 0:
         return math.nan, math.nan, math.nan
     rng = np.random.default_rng(seed)
-    reps = (_resampled_statistic(va, np.mean, n_boot, rng) - _resampled_statistic(vb, np.mean, n_boot, rng))
+    reps = _resampled_statistic(va, np.mean, n_boot, rng) - _resampled_statistic(vb, np.mean, n_boot, rng)
     return (float(va.mean() - vb.mean()), *_percentiles(reps, level))
 
 
@@ -91,26 +92,28 @@ def _runs_matrix(frame: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     return matrix, counts
 
 
-def _hierarchical_replicates(matrix: np.ndarray, counts: np.ndarray, n_boot: int,
-                             rng: np.random.Generator) -> np.ndarray:
+def _hierarchical_replicates(
+    matrix: np.ndarray, counts: np.ndarray, n_boot: int, rng: np.random.Generator
+) -> np.ndarray:
     """Bootstrap means: draw runs with replacement, then episodes within each drawn run; the
     replicate is the mean of the drawn runs' episode means (every seed weighs the same)."""
     k, width = matrix.shape
     reps = np.empty(n_boot)
     for start in range(0, n_boot, _BOOT_CHUNK):
         m = min(_BOOT_CHUNK, n_boot - start)
-        runs = rng.integers(0, k, size=(m, k))                                  # (m, k)
-        n = counts[runs]                                                       # (m, k)
+        runs = rng.integers(0, k, size=(m, k))  # (m, k)
+        n = counts[runs]  # (m, k)
         episodes = np.floor(rng.random((m, k, width)) * n[..., None]).astype(int)
-        draws = matrix[runs[..., None], episodes]                              # (m, k, width)
+        draws = matrix[runs[..., None], episodes]  # (m, k, width)
         used = np.arange(width)[None, None, :] < n[..., None]
         run_means = np.where(used, draws, 0.0).sum(axis=2) / n
-        reps[start:start + m] = run_means.mean(axis=1)
+        reps[start : start + m] = run_means.mean(axis=1)
     return reps
 
 
-def hierarchical_bootstrap(a: pd.DataFrame, n_boot: int = 10_000, level: float = 0.95,
-                           seed: int = 0) -> tuple[float, float, float]:
+def hierarchical_bootstrap(
+    a: pd.DataFrame, n_boot: int = 10_000, level: float = 0.95, seed: int = 0
+) -> tuple[float, float, float]:
     """``(estimate, lo, hi)`` of the mean of ``a`` (columns ``run_id, episode, value``): the
     mean of the per-run means, with a two-level bootstrap (runs, then episodes in runs)."""
     _check_boot(n_boot, level)
@@ -122,8 +125,9 @@ def hierarchical_bootstrap(a: pd.DataFrame, n_boot: int = 10_000, level: float =
     return (estimate, *_percentiles(reps, level))
 
 
-def hierarchical_bootstrap_diff(a: pd.DataFrame, b: pd.DataFrame, n_boot: int = 10_000,
-                                seed: int = 0, level: float = 0.95) -> tuple[float, float, float]:
+def hierarchical_bootstrap_diff(
+    a: pd.DataFrame, b: pd.DataFrame, n_boot: int = 10_000, seed: int = 0, level: float = 0.95
+) -> tuple[float, float, float]:
     """``(estimate, lo, hi)`` of ``mean(a) - mean(b)``, where ``a`` and ``b`` have columns
     ``run_id, episode, value`` (e.g. from :func:`final_values`).
 
@@ -143,8 +147,9 @@ def hierarchical_bootstrap_diff(a: pd.DataFrame, b: pd.DataFrame, n_boot: int = 
     return (estimate, *_percentiles(reps, level))
 
 
-def bootstrap_coverage(n_values: int, groups: int = 1, trials: int = 2000, n_boot: int = 2000,
-                       level: float = 0.95, seed: int = 0) -> float:
+def bootstrap_coverage(
+    n_values: int, groups: int = 1, trials: int = 2000, n_boot: int = 2000, level: float = 0.95, seed: int = 0
+) -> float:
     """Fraction of ``trials`` in which the percentile-bootstrap CI at ``level`` of the mean
     of ``n_values`` standard normal values (``groups=1``), or of the difference of the means
     of two such samples (``groups=2``), contains the true value 0.
@@ -174,5 +179,3 @@ def bootstrap_coverage(n_values: int, groups: int = 1, trials: int = 2000, n_boo
         lo, hi = np.quantile(reps, [alpha, 1 - alpha], axis=1)
         hits += int(np.sum((lo <= 0.0) & (hi >= 0.0)))
     return hits / trials
-
-

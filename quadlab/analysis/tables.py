@@ -36,8 +36,14 @@ FINAL_WINDOW = 10
 
 
 #: Metrics of the final-values tables, in display order.
-FINAL_METRICS: tuple[str, ...] = ("distance", "mean_speed", "energy_index", "positive_work",
-                                  "energy_per_metre", "cost_of_transport")
+FINAL_METRICS: tuple[str, ...] = (
+    "distance",
+    "mean_speed",
+    "energy_index",
+    "positive_work",
+    "energy_per_metre",
+    "cost_of_transport",
+)
 #: How :func:`per_run_final` may summarise a run's final episodes.
 EPISODE_STATISTICS: tuple[str, ...] = ("mean", "median", "min", "max")
 
@@ -45,8 +51,9 @@ EPISODE_STATISTICS: tuple[str, ...] = ("mean", "median", "min", "max")
 # --------------------------------------------------------------------------- final values
 
 
-def per_run_final(history: pd.DataFrame, metrics: Sequence[str] = FINAL_METRICS,
-                  window: int = FINAL_WINDOW, statistic: str = "mean") -> pd.DataFrame:
+def per_run_final(
+    history: pd.DataFrame, metrics: Sequence[str] = FINAL_METRICS, window: int = FINAL_WINDOW, statistic: str = "mean"
+) -> pd.DataFrame:
     """One row per run: ``run_id, condition, seed`` and each metric summarised over the
     episodes of the run's last ``window`` evaluations (NaN episodes left out).
 
@@ -70,8 +77,12 @@ def per_run_final(history: pd.DataFrame, metrics: Sequence[str] = FINAL_METRICS,
     return out.reset_index()[columns]
 
 
-def final_table(history: pd.DataFrame, conditions: Sequence[str] | None = None,
-                metrics: Sequence[str] = FINAL_METRICS, window: int = FINAL_WINDOW) -> pd.DataFrame:
+def final_table(
+    history: pd.DataFrame,
+    conditions: Sequence[str] | None = None,
+    metrics: Sequence[str] = FINAL_METRICS,
+    window: int = FINAL_WINDOW,
+) -> pd.DataFrame:
     """Per condition (rows in the order of ``conditions``; those without finished runs are
     left out): ``seeds`` and, for each metric, the mean across seeds of the per-run final
     values (:func:`per_run_final`) and their sample standard deviation (``<metric> sd``;
@@ -102,8 +113,9 @@ def _with_ci(est: float, lo: float, hi: float, digits: int) -> str:
     return f"{est:,.{digits}f} [{lo:,.{digits}f}, {hi:,.{digits}f}]"
 
 
-def convergence_table(history: pd.DataFrame, metric: str = "distance", labels: Mapping[str, str] | None = None,
-                      **kwargs: Any) -> pd.DataFrame:
+def convergence_table(
+    history: pd.DataFrame, metric: str = "distance", labels: Mapping[str, str] | None = None, **kwargs: Any
+) -> pd.DataFrame:
     """:func:`quadlab.analysis.convergence_summary` as a table to read: one row per condition
     (named by ``labels`` when given), each estimate written "mean [95 % CI]".
 
@@ -118,10 +130,13 @@ def convergence_table(history: pd.DataFrame, metric: str = "distance", labels: M
     rows = {}
     for _, r in summary.iterrows():
         name = (labels or {}).get(r["condition"], r["condition"])
-        rows[name] = [int(r["n_seeds"]), int(r["n_reached"]),
-                      _with_ci(r["steps_to_fraction"], r["steps_to_fraction_lo"], r["steps_to_fraction_hi"], 0),
-                      _with_ci(r["auc"], r["auc_lo"], r["auc_hi"], 1),
-                      _with_ci(r["final"], r["final_lo"], r["final_hi"], 1)]
+        rows[name] = [
+            int(r["n_seeds"]),
+            int(r["n_reached"]),
+            _with_ci(r["steps_to_fraction"], r["steps_to_fraction_lo"], r["steps_to_fraction_hi"], 0),
+            _with_ci(r["auc"], r["auc_lo"], r["auc_hi"], 1),
+            _with_ci(r["final"], r["final_lo"], r["final_hi"], 1),
+        ]
     table = pd.DataFrame.from_dict(rows, orient="index", columns=columns)
     table.index.name = "condition"
     if labels:
@@ -136,9 +151,15 @@ def claims_view(claims: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
     ``runs`` ("a vs b", finished runs on each side) and ``verdict``."""
     rows = []
     for _, r in claims.iterrows():
-        rows.append({"claim": r["claim"], "comparison": r["comparison"],
-                     "effect [95 % CI]": _with_ci(r["effect"], r["ci_lo"], r["ci_hi"], digits),
-                     "runs": f"{int(r['n_runs_a'])} vs {int(r['n_runs_b'])}", "verdict": r["verdict"]})
+        rows.append(
+            {
+                "claim": r["claim"],
+                "comparison": r["comparison"],
+                "effect [95 % CI]": _with_ci(r["effect"], r["ci_lo"], r["ci_hi"], digits),
+                "runs": f"{int(r['n_runs_a'])} vs {int(r['n_runs_b'])}",
+                "verdict": r["verdict"],
+            }
+        )
     columns = ["claim", "comparison", "effect [95 % CI]", "runs", "verdict"]
     return pd.DataFrame(rows, columns=columns).set_index("claim")
 
@@ -158,8 +179,10 @@ def describe_claims(claims: pd.DataFrame) -> list[str]:
         if row["verdict"] == "no data":
             lines.append(f"{head}: no data yet ({runs}).")
         else:
-            lines.append(f"{head}: {row['verdict']} ({runs}; effect {_number(row['effect'])}, "
-                         f"95 % CI {_number(row['ci_lo'])} to {_number(row['ci_hi'])}).")
+            lines.append(
+                f"{head}: {row['verdict']} ({runs}; effect {_number(row['effect'])}, "
+                f"95 % CI {_number(row['ci_lo'])} to {_number(row['ci_hi'])})."
+            )
     return lines
 
 
@@ -168,8 +191,9 @@ def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
     episodes, over how many runs, carry each gait label, most common first (ties by name)."""
     missing = {"condition", "run_id", "labels"} - set(gaits.columns)
     if missing:
-        raise ValueError(f"gait table lacks columns {sorted(missing)}; expected the output of "
-                         "quadlab.analysis.gait_table")
+        raise ValueError(
+            f"gait table lacks columns {sorted(missing)}; expected the output of quadlab.analysis.gait_table"
+        )
     lines = []
     for condition, g in gaits.groupby("condition", sort=False):
         labels = [lab.strip() for text in g["labels"] for lab in str(text).split(",") if lab.strip()]
@@ -177,8 +201,7 @@ def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
         ordered = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
         runs = g["run_id"].nunique()
         parts = ", ".join(f"{n} {label}" for label, n in ordered)
-        lines.append(f"{condition}: {parts} ({len(labels)} final episodes of {runs} "
-                     f"run{'s' if runs != 1 else ''}).")
+        lines.append(f"{condition}: {parts} ({len(labels)} final episodes of {runs} run{'s' if runs != 1 else ''}).")
     return lines
 
 
@@ -236,9 +259,15 @@ def sac_settings_table(config: RunConfig | None = None) -> pd.DataFrame:
     meaning. Values are formatted as text (one column mixes numbers and names)."""
     cfg = config if config is not None else RunConfig()
     quick = cfg.quick()
-    rows = [{"setting": name, "reference": format_setting(getattr(cfg, name)),
-             "quick mode": format_setting(getattr(quick, name)), "meaning": meaning}
-            for name, meaning in SAC_SETTINGS.items()]
+    rows = [
+        {
+            "setting": name,
+            "reference": format_setting(getattr(cfg, name)),
+            "quick mode": format_setting(getattr(quick, name)),
+            "meaning": meaning,
+        }
+        for name, meaning in SAC_SETTINGS.items()
+    ]
     return pd.DataFrame(rows).set_index("setting")
 
 
@@ -284,8 +313,10 @@ def map_text(maps: Mapping[str, str | GaitMap]) -> str:
         block_width = max(len(lines[0]), len(title))
         rendered.append([title.ljust(block_width)] + [line.ljust(block_width) for line in lines])
     gap = "   "
-    out = [" " * label_width + gap + gap.join(b[0] for b in rendered),
-           " " * label_width + gap + gap.join(b[1] for b in rendered)]
+    out = [
+        " " * label_width + gap + gap.join(b[0] for b in rendered),
+        " " * label_width + gap + gap.join(b[1] for b in rendered),
+    ]
     for i, name in enumerate(JOINT_NAMES):
         out.append(name.ljust(label_width) + gap + gap.join(b[i + 2] for b in rendered))
     return "\n".join(line.rstrip() for line in out)

@@ -34,7 +34,13 @@ FOOT_COLOURS: dict[str, str] = {f: LEFT_COLOUR if f.startswith("L") else RIGHT_C
 
 #: Every label :func:`classify_gait` and :func:`analyze_gait` can return.
 GAIT_LABELS: tuple[str, ...] = (
-    "bound", "pronk", "half-bound", "gallop", "trot-like", "unclassified", "standing",
+    "bound",
+    "pronk",
+    "half-bound",
+    "gallop",
+    "trot-like",
+    "unclassified",
+    "standing",
 )
 
 #: The foot pairs (i, j) of the four lags: "j after i".
@@ -126,10 +132,7 @@ def stance_intervals(contacts: np.ndarray, dt: float) -> dict[str, list[tuple[fl
     """
     arr = _check_contacts(contacts)
     dt = _check_positive("dt", dt)
-    return {
-        foot: [(start * dt, length * dt) for start, length in _runs(arr[:, k])]
-        for k, foot in enumerate(FEET)
-    }
+    return {foot: [(start * dt, length * dt) for start, length in _runs(arr[:, k])] for k, foot in enumerate(FEET)}
 
 
 def plot_gait_diagram(
@@ -345,7 +348,5 @@ def analyze_gait(
     in_window = (flights >= td_ref[0]) & (flights < td_ref[-1])
     summary.flight_phases_per_stride = float(in_window.sum()) / summary.n_strides
 
-    summary.label = classify_gait(
-        summary.lag_fore_lr, summary.lag_hind_lr, summary.lag_fore_hind, summary.lag_diagonal
-    )
+    summary.label = classify_gait(summary.lag_fore_lr, summary.lag_hind_lr, summary.lag_fore_hind, summary.lag_diagonal)
     return summary

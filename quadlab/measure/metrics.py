@@ -36,8 +36,17 @@ from quadlab.util.validate import integer
 
 #: Metric names in the order of :func:`rollout_metrics`.
 METRICS: tuple[str, ...] = (
-    "distance", "tracking_score", "energy_index", "torque_squared", "abs_work", "positive_work",
-    "energy_per_metre", "cost_of_transport", "mean_speed", "return", "steps",
+    "distance",
+    "tracking_score",
+    "energy_index",
+    "torque_squared",
+    "abs_work",
+    "positive_work",
+    "energy_per_metre",
+    "cost_of_transport",
+    "mean_speed",
+    "return",
+    "steps",
 )
 
 
@@ -100,8 +109,9 @@ def episode_record(r: Rollout) -> dict[str, Any]:
     return row
 
 
-def evaluate(policy: Any, env, episodes: int = 3, seed: int = 0,
-             return_rollouts: bool = False) -> pd.DataFrame | tuple[pd.DataFrame, list[Rollout]]:
+def evaluate(
+    policy: Any, env, episodes: int = 3, seed: int = 0, return_rollouts: bool = False
+) -> pd.DataFrame | tuple[pd.DataFrame, list[Rollout]]:
     """Run ``episodes`` deterministic episodes (seeds ``seed``, ``seed + 1``, ...) and return
     one tidy row per episode: the metrics, the gait summary, and the episode's seed.
 

@@ -25,8 +25,9 @@ def _ensure_ffmpeg() -> None:
         mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
 
 
-def render_episode(policy: Any, env, seed: int | None = None, steps: int | None = None,
-                   every: int = 1) -> tuple[list[np.ndarray], Rollout]:
+def render_episode(
+    policy: Any, env, seed: int | None = None, steps: int | None = None, every: int = 1
+) -> tuple[list[np.ndarray], Rollout]:
     """Roll ``policy`` out in ``env`` (created with ``render_mode="rgb_array"``) and return
     every ``every``-th frame and the rollout."""
     every = integer("every", every)
@@ -36,8 +37,9 @@ def render_episode(policy: Any, env, seed: int | None = None, steps: int | None 
     return frames[::every], rollout
 
 
-def write_video(frames: list[np.ndarray], path: str | Path, fps: float = 20.0,
-                codec: str = "h264", crf: int = 30) -> Path:
+def write_video(
+    frames: list[np.ndarray], path: str | Path, fps: float = 20.0, codec: str = "h264", crf: int = 30
+) -> Path:
     """Write frames to ``path`` (mp4 or webm; gif with ``codec="gif"``; written under a
     temporary name, then renamed). A higher ``crf`` makes a smaller file."""
     import mediapy

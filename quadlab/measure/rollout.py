@@ -98,17 +98,24 @@ class Rollout:
             velocity=velocity,
             x_position=float(arrays["x_start"]) + np.cumsum(velocity * dt),
             torso_height=np.asarray(arrays["torso_height"], dtype=np.float64),
-            ctrl=ctrl, torque=ctrl * gear,
+            ctrl=ctrl,
+            torque=ctrl * gear,
             joint_power=np.asarray(arrays["joint_power"], dtype=np.float64),
             foot_contact=np.asarray(arrays["foot_contact"], dtype=bool),
             foot_force=np.asarray(arrays["foot_force"], dtype=np.float64),
             reward=-np.abs(velocity - target) - weight * np.sum(ctrl**2, axis=1),
-            dt=dt, target_speed=target, energy_weight=weight, mass=mass, gear=gear, unstable=bool(unstable),
+            dt=dt,
+            target_speed=target,
+            energy_weight=weight,
+            mass=mass,
+            gear=gear,
+            unstable=bool(unstable),
         )
 
 
-def run_episode(policy: Any, env, seed: int | None = None, max_steps: int | None = None,
-                render: bool = False) -> tuple[Rollout, list[np.ndarray]]:
+def run_episode(
+    policy: Any, env, seed: int | None = None, max_steps: int | None = None, render: bool = False
+) -> tuple[Rollout, list[np.ndarray]]:
     """Roll ``policy`` out for one episode of ``env`` (a quadlab environment, wrapped or not).
 
     Returns the :class:`Rollout` and the rendered frames (empty unless ``render``; the env
@@ -118,9 +125,20 @@ def run_episode(policy: Any, env, seed: int | None = None, max_steps: int | None
     base = env.unwrapped
     obs, _ = env.reset(seed=seed)
     torso = base.model.body("torso").id
-    cols: dict[str, list] = {k: [] for k in (
-        "velocity", "x_position", "torso_height", "ctrl", "torque", "joint_power",
-        "foot_contact", "foot_force", "reward")}
+    cols: dict[str, list] = {
+        k: []
+        for k in (
+            "velocity",
+            "x_position",
+            "torso_height",
+            "ctrl",
+            "torque",
+            "joint_power",
+            "foot_contact",
+            "foot_force",
+            "reward",
+        )
+    }
     frames: list[np.ndarray] = []
     if render:
         frames.append(env.render())
@@ -143,9 +161,15 @@ def run_episode(policy: Any, env, seed: int | None = None, max_steps: int | None
             unstable = bool(info["unstable"])
             break
     arrays = {k: np.asarray(v) for k, v in cols.items()}
-    rollout = Rollout(**arrays, dt=base.dt, target_speed=base.target_speed,
-                      energy_weight=base.energy_weight, mass=base.mass, gear=base.gear.copy(),
-                      unstable=unstable)
+    rollout = Rollout(
+        **arrays,
+        dt=base.dt,
+        target_speed=base.target_speed,
+        energy_weight=base.energy_weight,
+        mass=base.mass,
+        gear=base.gear.copy(),
+        unstable=unstable,
+    )
     return rollout, frames
 
 

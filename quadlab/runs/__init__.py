@@ -20,5 +20,14 @@ from quadlab.runs.results import ResultMismatch, load_history, load_policy, veri
 from quadlab.runs.sweep import sweep
 from quadlab.runs.training import train_run
 
-__all__ = ["ResultMismatch", "RunConfig", "default_config", "experiment_configs", "load_history",
-           "load_policy", "sweep", "train_run", "verify_run"]
+__all__ = [
+    "ResultMismatch",
+    "RunConfig",
+    "default_config",
+    "experiment_configs",
+    "load_history",
+    "load_policy",
+    "sweep",
+    "train_run",
+    "verify_run",
+]

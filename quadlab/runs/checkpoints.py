@@ -60,10 +60,10 @@ class Checkpoints:
         folder.mkdir(parents=True)
         model.save(folder / "model.zip")
         learner(_algo_of(model)).save_state(model, folder)
-        pd.DataFrame(history, columns=HISTORY_COLUMNS).to_csv(folder / "history.csv", index=False,
-                                                              float_format="%.8g")
-        atomic_write_json(folder / "state.json", {"timesteps": steps, "wall_time": wall_time,
-                                                  "segments": segments or []})
+        pd.DataFrame(history, columns=HISTORY_COLUMNS).to_csv(folder / "history.csv", index=False, float_format="%.8g")
+        atomic_write_json(
+            folder / "state.json", {"timesteps": steps, "wall_time": wall_time, "segments": segments or []}
+        )
         previous = self.latest()
         atomic_write_json(self.root / "latest.json", {"folder": folder.name, "timesteps": steps})
         if previous is not None and previous != folder:
@@ -81,8 +81,9 @@ class Checkpoints:
 
     def write_progress(self, steps: int, wall_time: float) -> None:
         """A small note of how far a running run is (read by ``quadlab status``)."""
-        atomic_write_json(self.root / "progress.json", {"timesteps": steps, "wall_time": wall_time,
-                                                        "updated": timestamp()})
+        atomic_write_json(
+            self.root / "progress.json", {"timesteps": steps, "wall_time": wall_time, "updated": timestamp()}
+        )
 
     def progress(self) -> dict[str, Any] | None:
         path = self.root / "progress.json"

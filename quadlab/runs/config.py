@@ -27,8 +27,17 @@ from quadlab.util.quick import is_quick
 from quadlab.util.validate import finite_number, integer
 
 #: Columns of a run's evaluation history (one row per evaluation episode).
-HISTORY_METRICS = ("distance", "tracking_score", "energy_index", "positive_work", "abs_work",
-                   "energy_per_metre", "cost_of_transport", "mean_speed", "return")
+HISTORY_METRICS = (
+    "distance",
+    "tracking_score",
+    "energy_index",
+    "positive_work",
+    "abs_work",
+    "energy_per_metre",
+    "cost_of_transport",
+    "mean_speed",
+    "return",
+)
 HISTORY_COLUMNS = ("timesteps", "wall_time", "episode", "eval_seed") + HISTORY_METRICS
 #: Evaluation episodes use their own seeds, the same at every evaluation of a run.
 EVAL_SEED_OFFSET = 1_000_000
@@ -46,18 +55,34 @@ BUDGET_DEFAULTS: dict[str, dict[str, int]] = {
 #: The float fields and their allowed ranges (the bounds of :func:`finite_number`).
 FLOAT_RANGES: dict[str, dict[str, float]] = {
     # the scales' upper bounds: where the integrator stays stable (measured, see quadlab.sim.model)
-    "target_speed": {"minimum": 0}, "stiffness_scale": {"minimum": 0, "maximum": MAX_STIFFNESS_SCALE},
+    "target_speed": {"minimum": 0},
+    "stiffness_scale": {"minimum": 0, "maximum": MAX_STIFFNESS_SCALE},
     "damping_scale": {"minimum": 0, "maximum": MAX_DAMPING_SCALE},
-    "energy_weight": {"minimum": 0}, "learning_rate": {"above": 0},
-    "gamma": {"above": 0, "maximum": 1}, "tau": {"above": 0, "maximum": 1},
-    "ppo_gae_lambda": {"minimum": 0, "maximum": 1}, "ppo_clip_range": {"above": 0},
-    "ppo_ent_coef": {"minimum": 0}, "ppo_log_std_init": {"minimum": -20, "maximum": 2},
+    "energy_weight": {"minimum": 0},
+    "learning_rate": {"above": 0},
+    "gamma": {"above": 0, "maximum": 1},
+    "tau": {"above": 0, "maximum": 1},
+    "ppo_gae_lambda": {"minimum": 0, "maximum": 1},
+    "ppo_clip_range": {"above": 0},
+    "ppo_ent_coef": {"minimum": 0},
+    "ppo_log_std_init": {"minimum": -20, "maximum": 2},
 }
 #: The integer fields and their smallest allowed value.
 INT_MINIMA: dict[str, int] = {
-    "episode_steps": 1, "seed": 0, "total_steps": 1, "eval_every": 1, "eval_episodes": 1, "checkpoint_every": 1,
-    "batch_size": 1, "buffer_size": 1, "learning_starts": 0, "gradient_steps": 1,
-    "ppo_n_envs": 1, "ppo_n_steps": 2, "ppo_batch_size": 2, "ppo_epochs": 1,
+    "episode_steps": 1,
+    "seed": 0,
+    "total_steps": 1,
+    "eval_every": 1,
+    "eval_episodes": 1,
+    "checkpoint_every": 1,
+    "batch_size": 1,
+    "buffer_size": 1,
+    "learning_starts": 0,
+    "gradient_steps": 1,
+    "ppo_n_envs": 1,
+    "ppo_n_steps": 2,
+    "ppo_batch_size": 2,
+    "ppo_epochs": 1,
 }
 _ENT_COEF_ALLOWED = "'auto', 'auto_<initial value > 0>' or a finite number > 0"
 
@@ -162,23 +187,28 @@ class RunConfig:
         clean["ent_coef"] = _ent_coef(self.ent_coef)
         if self.gait_delay is not None:
             if self.gait != "delayed-gallop":
-                raise ValueError(f"gait_delay is only used by gait 'delayed-gallop', "
-                                 f"got gait_delay={self.gait_delay!r} with gait {self.gait!r}")
+                raise ValueError(
+                    f"gait_delay is only used by gait 'delayed-gallop', "
+                    f"got gait_delay={self.gait_delay!r} with gait {self.gait!r}"
+                )
             clean["gait_delay"] = integer("gait_delay", self.gait_delay, minimum=0)
             if clean["gait_delay"] > MAX_GAIT_DELAY:
                 raise ValueError(f"gait_delay must be an integer >= 0 and <= {MAX_GAIT_DELAY}, got {self.gait_delay!r}")
         # Settings that only make sense together: an evaluation before the end (else the run
         # has no learning curve), and a buffer that holds a batch.
         if clean["eval_every"] > clean["total_steps"]:
-            raise ValueError(f"eval_every must be at most total_steps ({clean['total_steps']}), "
-                             f"got {clean['eval_every']}")
+            raise ValueError(
+                f"eval_every must be at most total_steps ({clean['total_steps']}), got {clean['eval_every']}"
+            )
         rollout = clean["ppo_n_envs"] * clean["ppo_n_steps"]
         if clean["ppo_batch_size"] > rollout:
-            raise ValueError(f"ppo_batch_size must be at most ppo_n_envs x ppo_n_steps ({rollout}), "
-                             f"got {clean['ppo_batch_size']}")
+            raise ValueError(
+                f"ppo_batch_size must be at most ppo_n_envs x ppo_n_steps ({rollout}), got {clean['ppo_batch_size']}"
+            )
         if clean["buffer_size"] < clean["batch_size"]:
-            raise ValueError(f"buffer_size must be at least batch_size ({clean['batch_size']}), "
-                             f"got {clean['buffer_size']}")
+            raise ValueError(
+                f"buffer_size must be at least batch_size ({clean['batch_size']}), got {clean['buffer_size']}"
+            )
         for name, value in clean.items():
             object.__setattr__(self, name, value)
 
@@ -227,22 +257,42 @@ class RunConfig:
 
     def env_kwargs(self) -> dict[str, Any]:
         return {
-            "gait": self.gait, "target_speed": self.target_speed, "springs": self.springs,
-            "stiffness_scale": self.stiffness_scale, "damping_scale": self.damping_scale,
-            "body_masses": dict(self.body_masses) or None, "gait_delay": self.gait_delay,
-            "energy_weight": self.energy_weight, "episode_steps": self.episode_steps,
+            "gait": self.gait,
+            "target_speed": self.target_speed,
+            "springs": self.springs,
+            "stiffness_scale": self.stiffness_scale,
+            "damping_scale": self.damping_scale,
+            "body_masses": dict(self.body_masses) or None,
+            "gait_delay": self.gait_delay,
+            "energy_weight": self.energy_weight,
+            "episode_steps": self.episode_steps,
         }
 
     def quick(self) -> RunConfig:
         """The same run with budgets shrunk to seconds (for tests, CI and notebooks)."""
         if self.algo == "ppo":  # four rollouts of 4 x 64 steps
             return dataclasses.replace(
-                self, total_steps=1024, eval_every=256, eval_episodes=1, episode_steps=100,
-                checkpoint_every=512, ppo_n_envs=4, ppo_n_steps=64, ppo_batch_size=64, ppo_hidden=(32, 32),
+                self,
+                total_steps=1024,
+                eval_every=256,
+                eval_episodes=1,
+                episode_steps=100,
+                checkpoint_every=512,
+                ppo_n_envs=4,
+                ppo_n_steps=64,
+                ppo_batch_size=64,
+                ppo_hidden=(32, 32),
             )
         return dataclasses.replace(
-            self, total_steps=600, eval_every=200, eval_episodes=1, episode_steps=100,
-            checkpoint_every=200, batch_size=32, buffer_size=10_000, learning_starts=100,
+            self,
+            total_steps=600,
+            eval_every=200,
+            eval_episodes=1,
+            episode_steps=100,
+            checkpoint_every=200,
+            batch_size=32,
+            buffer_size=10_000,
+            learning_starts=100,
             hidden=(32, 32),
         )
 
@@ -282,7 +332,7 @@ def _ent_coef(value: Any) -> str | float:
             return value
         if value.startswith("auto_"):
             try:
-                start = float(value[len("auto_"):])
+                start = float(value[len("auto_") :])
             except ValueError:
                 start = math.nan
             if math.isfinite(start) and start > 0:

@@ -82,8 +82,9 @@ def _settings(settings: Any, key: str, where: str) -> dict[str, Any]:
     return dict(settings)
 
 
-def _build(conditions: list[dict[str, Any]], seeds: tuple[int, ...], base: dict[str, Any], quick: bool,
-           where: str = "") -> list[RunConfig]:
+def _build(
+    conditions: list[dict[str, Any]], seeds: tuple[int, ...], base: dict[str, Any], quick: bool, where: str = ""
+) -> list[RunConfig]:
     configs = []
     for cond in conditions:
         settings = {**base, **cond}

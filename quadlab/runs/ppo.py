@@ -73,13 +73,25 @@ def make_ppo(cfg: RunConfig, venv: Any = None):
 
     venv = venv if venv is not None else make_vec_env(cfg)
     return PPO(
-        "MlpPolicy", venv,
-        learning_rate=cfg.learning_rate, n_steps=cfg.ppo_n_steps, batch_size=cfg.ppo_batch_size,
-        n_epochs=cfg.ppo_epochs, gamma=cfg.gamma, gae_lambda=cfg.ppo_gae_lambda, clip_range=cfg.ppo_clip_range,
-        ent_coef=cfg.ppo_ent_coef, vf_coef=0.5, max_grad_norm=0.5,
-        policy_kwargs={"net_arch": {"pi": list(cfg.ppo_hidden), "vf": list(cfg.ppo_hidden)},
-                       "log_std_init": cfg.ppo_log_std_init},
-        seed=cfg.seed, device="cpu", verbose=0,
+        "MlpPolicy",
+        venv,
+        learning_rate=cfg.learning_rate,
+        n_steps=cfg.ppo_n_steps,
+        batch_size=cfg.ppo_batch_size,
+        n_epochs=cfg.ppo_epochs,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.ppo_gae_lambda,
+        clip_range=cfg.ppo_clip_range,
+        ent_coef=cfg.ppo_ent_coef,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        policy_kwargs={
+            "net_arch": {"pi": list(cfg.ppo_hidden), "vf": list(cfg.ppo_hidden)},
+            "log_std_init": cfg.ppo_log_std_init,
+        },
+        seed=cfg.seed,
+        device="cpu",
+        verbose=0,
     )
 
 
@@ -99,8 +111,14 @@ def save_policy(model: Any, folder: Path) -> None:
     venv = model.get_env()
     model.policy.save(str(folder / "policy.pt"))
     rms = venv.obs_rms
-    np.savez(folder / "normalization.npz", mean=rms.mean, var=rms.var, count=np.float64(rms.count),
-             clip_obs=np.float64(venv.clip_obs), epsilon=np.float64(venv.epsilon))
+    np.savez(
+        folder / "normalization.npz",
+        mean=rms.mean,
+        var=rms.var,
+        count=np.float64(rms.count),
+        clip_obs=np.float64(venv.clip_obs),
+        epsilon=np.float64(venv.epsilon),
+    )
     venv.save(str(folder / "vecnormalize.pkl"))
 
 
@@ -131,8 +149,11 @@ def save_state(model: Any, folder: Path) -> None:
     envs = [e.unwrapped.get_state() for e in venv.venv.envs]
     kind, keys, pos, has_gauss, cached = np.random.get_state()
     arrays: dict[str, Any] = {
-        "returns": venv.returns, "last_obs": model._last_obs, "last_episode_starts": model._last_episode_starts,
-        "numpy_keys": keys, "torch_rng": torch.get_rng_state().numpy(),
+        "returns": venv.returns,
+        "last_obs": model._last_obs,
+        "last_episode_starts": model._last_episode_starts,
+        "numpy_keys": keys,
+        "torch_rng": torch.get_rng_state().numpy(),
     }
     for i, state in enumerate(envs):
         for name in ("physics", "warnings", "delay_line"):
@@ -140,10 +161,19 @@ def save_state(model: Any, folder: Path) -> None:
     tmp = folder / "resume.tmp.npz"
     np.savez(tmp, **arrays)
     tmp.replace(folder / "resume.npz")
-    atomic_write_json(folder / "resume.json", {
-        "envs": envs, "monitor": [_monitor_state(e) for e in venv.venv.envs],
-        "numpy_global": {"kind": kind, "pos": int(pos), "has_gauss": int(has_gauss), "cached_gaussian": float(cached)},
-    })
+    atomic_write_json(
+        folder / "resume.json",
+        {
+            "envs": envs,
+            "monitor": [_monitor_state(e) for e in venv.venv.envs],
+            "numpy_global": {
+                "kind": kind,
+                "pos": int(pos),
+                "has_gauss": int(has_gauss),
+                "cached_gaussian": float(cached),
+            },
+        },
+    )
 
 
 def load_model(folder: Path, cfg: RunConfig):
@@ -161,8 +191,9 @@ def load_model(folder: Path, cfg: RunConfig):
         arrays = {name: z[name] for name in z.files}
     venv.returns = arrays["returns"]
     for i, (env, env_state, monitor) in enumerate(zip(base.envs, state["envs"], state["monitor"])):
-        env.unwrapped.set_state({**env_state, **{k: arrays[f"env{i}_{k}"] for k in ("physics", "warnings",
-                                                                                   "delay_line")}})
+        env.unwrapped.set_state(
+            {**env_state, **{k: arrays[f"env{i}_{k}"] for k in ("physics", "warnings", "delay_line")}}
+        )
         _set_monitor_state(env, monitor)
     model._last_obs = arrays["last_obs"]
     model._last_episode_starts = arrays["last_episode_starts"]

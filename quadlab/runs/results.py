@@ -45,8 +45,19 @@ FORMAT = 1
 #: The files of a SAC run (the paper's learner); :func:`run_files` gives any learner's.
 RUN_FILES = ("history.csv", "policy.pt", "rollouts.npz")
 
-__all__ = ["FORMAT", "RUN_FILES", "ResultMismatch", "load_final_rollouts", "load_history", "load_policy",
-           "read_manifest", "run_files", "run_state", "verify_run", "write_run"]
+__all__ = [
+    "FORMAT",
+    "RUN_FILES",
+    "ResultMismatch",
+    "load_final_rollouts",
+    "load_history",
+    "load_policy",
+    "read_manifest",
+    "run_files",
+    "run_state",
+    "verify_run",
+    "write_run",
+]
 
 
 def run_files(algo: str) -> tuple[str, ...]:
@@ -54,8 +65,15 @@ def run_files(algo: str) -> tuple[str, ...]:
     return ("history.csv", "rollouts.npz", *learner(algo).POLICY_FILES)
 
 
-def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts: list[Rollout],
-              timings: dict[str, Any], commit: str | None = None) -> dict[str, Any]:
+def write_run(
+    final: Path,
+    cfg: RunConfig,
+    model,
+    history: list[dict],
+    rollouts: list[Rollout],
+    timings: dict[str, Any],
+    commit: str | None = None,
+) -> dict[str, Any]:
     """Write a finished run into ``final`` (assembled in a temporary folder, then renamed)."""
     from quadlab.measure.metrics import rollout_metrics
 
@@ -94,8 +112,15 @@ def write_run(final: Path, cfg: RunConfig, model, history: list[dict], rollouts:
 
 #: Manifest entries that readers use directly, each a JSON object.
 _MANIFEST_OBJECTS = ("config", "timings", "files", "final_evaluation")
-_JSON_TYPES = {dict: "object", list: "array", str: "string", int: "number", float: "number", bool: "boolean",
-               type(None): "null"}
+_JSON_TYPES = {
+    dict: "object",
+    list: "array",
+    str: "string",
+    int: "number",
+    float: "number",
+    bool: "boolean",
+    type(None): "null",
+}
 
 
 def _json_type(value: Any) -> str:
@@ -127,8 +152,9 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
         if key not in m:
             raise ResultMismatch(f"{path} has no {key!r} entry; the manifest was altered")
         if not isinstance(m[key], dict):
-            raise ResultMismatch(f"{path}: {key!r} is a JSON {_json_type(m[key])}, expected an object; "
-                                 "the manifest was altered")
+            raise ResultMismatch(
+                f"{path}: {key!r} is a JSON {_json_type(m[key])}, expected an object; the manifest was altered"
+            )
     return m
 
 
@@ -144,23 +170,29 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
     if m.get("observation_layout") != list(OBSERVATION_LAYOUT):
         raise ResultMismatch(
             f"{folder.name}: made with observation layout {m.get('observation_layout')!r}, but this quadlab "
-            f"({quadlab_version()}) observes {list(OBSERVATION_LAYOUT)}; retrain the run")
+            f"({quadlab_version()}) observes {list(OBSERVATION_LAYOUT)}; retrain the run"
+        )
     try:
         cfg = RunConfig.from_dict(m["config"])
     except (KeyError, TypeError, ValueError) as err:
         raise ResultMismatch(f"{folder.name}: its configuration does not load ({err})") from None
     if cfg.run_id != folder.name or m.get("run_id") != folder.name:
-        raise ResultMismatch(f"{folder.name}: its configuration gives run id {cfg.run_id!r}; "
-                             "the manifest or the folder was altered")
+        raise ResultMismatch(
+            f"{folder.name}: its configuration gives run id {cfg.run_id!r}; the manifest or the folder was altered"
+        )
     from quadlab.sim.gaits import make_gait
+
     expected_dim = make_gait(cfg.gait, cfg.gait_delay if cfg.gait == "delayed-gallop" else None).action_dim
     if m.get("action_dim") != expected_dim:
-        raise ResultMismatch(f"{folder.name}: action size {m.get('action_dim')} but gait {cfg.gait!r} "
-                             f"has {expected_dim}")
+        raise ResultMismatch(
+            f"{folder.name}: action size {m.get('action_dim')} but gait {cfg.gait!r} has {expected_dim}"
+        )
     # Manifests from before PPO have no "learner": they are SAC's, as their config says.
     if m.get("learner", "sac") != cfg.algo:
-        raise ResultMismatch(f"{folder.name}: the manifest's learner {m.get('learner')!r} is not its "
-                             f"configuration's ({cfg.algo!r}); the manifest was altered")
+        raise ResultMismatch(
+            f"{folder.name}: the manifest's learner {m.get('learner')!r} is not its "
+            f"configuration's ({cfg.algo!r}); the manifest was altered"
+        )
     for name in run_files(cfg.algo):
         path = folder / name
         if not path.is_file():
@@ -170,13 +202,16 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
         except OSError as err:
             raise ResultMismatch(f"{folder.name}: {name} cannot be read ({err.strerror})") from None
         if digest != m["files"].get(name):
-            raise ResultMismatch(f"{folder.name}: {name} has checksum {digest[:12]}..., the manifest "
-                                 f"records {str(m['files'].get(name))[:12]}...; the file was altered")
+            raise ResultMismatch(
+                f"{folder.name}: {name} has checksum {digest[:12]}..., the manifest "
+                f"records {str(m['files'].get(name))[:12]}...; the file was altered"
+            )
     return m
 
 
-def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, *,
-              strict: bool = True) -> dict[str, Any]:
+def run_state(
+    cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, *, strict: bool = True
+) -> dict[str, Any]:
     """``done`` (verified), ``partial`` (a checkpoint exists) or ``missing``, with steps and time.
 
     A run folder that does not verify (or a checkpoint that does not read) raises, unless
@@ -186,8 +221,12 @@ def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, 
     from quadlab.runs.checkpoints import Checkpoints, default_cache_dir
 
     folder = Path(results_dir) / cfg.run_id
-    row: dict[str, Any] = {"run_id": cfg.run_id, "condition": cfg.condition, "seed": cfg.seed,
-                           "total_steps": cfg.total_steps}
+    row: dict[str, Any] = {
+        "run_id": cfg.run_id,
+        "condition": cfg.condition,
+        "seed": cfg.seed,
+        "total_steps": cfg.total_steps,
+    }
     if not strict:
         row["problem"] = None
     corrupt = {"state": "corrupt", "steps": 0, "wall_s": 0.0, "checkpoint_steps": 0}
@@ -198,8 +237,13 @@ def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, 
             if strict:
                 raise
             return {**row, **corrupt, "problem": str(err)}
-        return {**row, "state": "done", "steps": cfg.total_steps, "wall_s": m["timings"].get("train_wall_s"),
-                "checkpoint_steps": cfg.total_steps}
+        return {
+            **row,
+            "state": "done",
+            "steps": cfg.total_steps,
+            "wall_s": m["timings"].get("train_wall_s"),
+            "checkpoint_steps": cfg.total_steps,
+        }
     checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
     try:
         latest, progress = checkpoints.latest(), checkpoints.progress()
@@ -209,16 +253,26 @@ def run_state(cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, 
     except (OSError, ValueError, KeyError, TypeError) as err:  # a checkpoint cut short or altered
         if strict:
             raise
-        return {**row, **corrupt, "problem": f"{cfg.run_id}: its checkpoint in {checkpoints.root} does not read "
-                                             f"({type(err).__name__}: {err})"}
+        return {
+            **row,
+            **corrupt,
+            "problem": f"{cfg.run_id}: its checkpoint in {checkpoints.root} does not read "
+            f"({type(err).__name__}: {err})",
+        }
     if progress is not None or latest is not None:
         return {**row, "state": "partial", "steps": steps, "wall_s": wall, "checkpoint_steps": saved}
     return {**row, "state": "missing", "steps": 0, "wall_s": 0.0, "checkpoint_steps": 0}
 
 
 def _config_columns(cfg: RunConfig) -> dict[str, Any]:
-    return {"run_id": cfg.run_id, "condition": cfg.condition, "gait": cfg.gait,
-            "target_speed": cfg.target_speed, "springs": cfg.springs, "seed": cfg.seed}
+    return {
+        "run_id": cfg.run_id,
+        "condition": cfg.condition,
+        "gait": cfg.gait,
+        "target_speed": cfg.target_speed,
+        "springs": cfg.springs,
+        "seed": cfg.seed,
+    }
 
 
 def load_history(configs: Iterable[RunConfig], results_dir: str | Path) -> pd.DataFrame:

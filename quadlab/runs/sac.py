@@ -20,13 +20,23 @@ def make_sac(cfg: RunConfig, env: PlanarQuadrupedEnv | None = None):
 
     env = env if env is not None else make_env(cfg)
     return SAC(
-        "MlpPolicy", env,
-        learning_rate=cfg.learning_rate, buffer_size=cfg.buffer_size,
-        learning_starts=cfg.learning_starts, batch_size=cfg.batch_size, tau=cfg.tau,
-        gamma=cfg.gamma, train_freq=1, gradient_steps=cfg.gradient_steps, ent_coef=cfg.ent_coef,
-        target_update_interval=1, target_entropy="auto",
+        "MlpPolicy",
+        env,
+        learning_rate=cfg.learning_rate,
+        buffer_size=cfg.buffer_size,
+        learning_starts=cfg.learning_starts,
+        batch_size=cfg.batch_size,
+        tau=cfg.tau,
+        gamma=cfg.gamma,
+        train_freq=1,
+        gradient_steps=cfg.gradient_steps,
+        ent_coef=cfg.ent_coef,
+        target_update_interval=1,
+        target_entropy="auto",
         policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "qf": list(cfg.hidden)}},
-        seed=cfg.seed, device="cpu", verbose=0,
+        seed=cfg.seed,
+        device="cpu",
+        verbose=0,
     )
 
 
@@ -56,17 +66,29 @@ def save_resume_state(model, folder: Path) -> None:
 
     env_state = model.get_env().envs[0].unwrapped.get_state()
     kind, keys, pos, has_gauss, cached = np.random.get_state()
-    arrays = {"physics": env_state.pop("physics"), "warnings": env_state.pop("warnings"),
-              "delay_line": env_state.pop("delay_line"), "numpy_keys": keys,
-              "torch_rng": torch.get_rng_state().numpy()}
+    arrays = {
+        "physics": env_state.pop("physics"),
+        "warnings": env_state.pop("warnings"),
+        "delay_line": env_state.pop("delay_line"),
+        "numpy_keys": keys,
+        "torch_rng": torch.get_rng_state().numpy(),
+    }
     tmp = folder / "resume.tmp.npz"
     np.savez(tmp, **arrays)
     tmp.replace(folder / "resume.npz")
-    atomic_write_json(folder / "resume.json", {
-        "env": env_state,
-        "numpy_global": {"kind": kind, "pos": int(pos), "has_gauss": int(has_gauss), "cached_gaussian": float(cached)},
-        "action_space_rng": model.action_space.np_random.bit_generator.state,
-    })
+    atomic_write_json(
+        folder / "resume.json",
+        {
+            "env": env_state,
+            "numpy_global": {
+                "kind": kind,
+                "pos": int(pos),
+                "has_gauss": int(has_gauss),
+                "cached_gaussian": float(cached),
+            },
+            "action_space_rng": model.action_space.np_random.bit_generator.state,
+        },
+    )
 
 
 def load_resume_state(model, folder: Path) -> None:
@@ -77,15 +99,19 @@ def load_resume_state(model, folder: Path) -> None:
         arrays = {name: z[name] for name in z.files}
     env = model.get_env()
     env.reset()  # the Monitor and VecEnv bookkeeping of a started episode; its state is replaced next
-    env.envs[0].unwrapped.set_state({**state["env"], "physics": arrays["physics"], "warnings": arrays["warnings"],
-                                     "delay_line": arrays["delay_line"]})
+    env.envs[0].unwrapped.set_state(
+        {
+            **state["env"],
+            "physics": arrays["physics"],
+            "warnings": arrays["warnings"],
+            "delay_line": arrays["delay_line"],
+        }
+    )
     g = state["numpy_global"]
     # SAC.load re-seeded the global generators; put back where training had got to.
     np.random.set_state((g["kind"], arrays["numpy_keys"], g["pos"], g["has_gauss"], g["cached_gaussian"]))
     torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
     model.action_space.np_random.bit_generator.state = state["action_space_rng"]
-
-
 
 
 # -- the learner interface (see quadlab.runs.learners) ------------------------------------

@@ -72,8 +72,12 @@ def _train(args: tuple[dict[str, Any], str, str, bool, int]) -> dict[str, Any]:
     except RunBusy as err:
         return {"run_id": cfg.run_id, "outcome": "busy", "reason": str(err)}
     except Exception as err:
-        return {"run_id": cfg.run_id, "outcome": "failed", "reason": _one_line(err),
-                "traceback": traceback.format_exc()}
+        return {
+            "run_id": cfg.run_id,
+            "outcome": "failed",
+            "reason": _one_line(err),
+            "traceback": traceback.format_exc(),
+        }
     return {"run_id": cfg.run_id, "outcome": "trained" if trained else "complete", "manifest": manifest}
 
 
@@ -121,7 +125,7 @@ def _clean_stale_temporaries(results_dir: Path) -> None:
     from quadlab.runs.training import remove_temporaries, run_lock_path
 
     for path in [*results_dir.glob(".*.tmp-*"), *results_dir.glob(".*.lock")]:
-        run_id = path.name[1:].rsplit(".tmp-", 1)[0] if ".tmp-" in path.name else path.name[1:-len(".lock")]
+        run_id = path.name[1:].rsplit(".tmp-", 1)[0] if ".tmp-" in path.name else path.name[1 : -len(".lock")]
         # Taking the lock proves its holder gone; releasing it removes the lock file.
         with suppress(LockHeld), exclusive_lock(run_lock_path(results_dir, run_id)):
             remove_temporaries(results_dir, run_id)
@@ -147,9 +151,16 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def sweep(configs: list[RunConfig], results_dir: str | Path = "results", cache_dir: str | Path | None = None,
-          workers: int | None = None, backend: str = "local", address: str | None = None,
-          progress: bool = True, on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+def sweep(
+    configs: list[RunConfig],
+    results_dir: str | Path = "results",
+    cache_dir: str | Path | None = None,
+    workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    progress: bool = True,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
     """Train every run of ``configs`` that is not complete yet; return the manifests of the
     runs this sweep trained (``on_done`` is called with each as it finishes).
 
@@ -189,16 +200,19 @@ def sweep(configs: list[RunConfig], results_dir: str | Path = "results", cache_d
     return outcomes.result()
 
 
-def _sweep_ray(todo: list[RunConfig], results_dir: Path, cache: str, address: str | None,
-               outcomes: _Outcomes) -> None:
+def _sweep_ray(todo: list[RunConfig], results_dir: Path, cache: str, address: str | None, outcomes: _Outcomes) -> None:
     try:
         import ray
     except ImportError:
         raise RuntimeError("the Ray backend needs Ray: pip install 'quadlab[ray]'") from None
     started_here = not ray.is_initialized()
     if started_here:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False,
-                 runtime_env={"env_vars": {"QUADLAB_QUICK": os.environ.get("QUADLAB_QUICK", "0")}})
+        ray.init(
+            address=address,
+            include_dashboard=False,
+            log_to_driver=False,
+            runtime_env={"env_vars": {"QUADLAB_QUICK": os.environ.get("QUADLAB_QUICK", "0")}},
+        )
     try:
         remote = ray.remote(num_cpus=1)(_train)
         # Absolute paths: the workers do not share the driver's working directory.

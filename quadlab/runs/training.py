@@ -36,8 +36,9 @@ from quadlab.sim.env import PlanarQuadrupedEnv
 from quadlab.util.io import LockHeld, exclusive_lock, writable_folder
 
 
-def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timesteps: int,
-                         wall_time: float, return_rollouts: bool = False):
+def evaluate_policy_rows(
+    model, env: PlanarQuadrupedEnv, cfg: RunConfig, timesteps: int, wall_time: float, return_rollouts: bool = False
+):
     """Deterministic evaluation episodes: history rows (and the rollouts if asked). ``model``
     is anything with ``predict`` (for PPO: the policy with its normalisation,
     :func:`quadlab.runs.ppo.current_policy`)."""
@@ -46,8 +47,15 @@ def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timeste
         seed = EVAL_SEED_OFFSET + 1000 * cfg.seed + k
         r, _ = run_episode(model, env, seed=seed)
         m = rollout_metrics(r)
-        rows.append({"timesteps": timesteps, "wall_time": wall_time, "episode": k, "eval_seed": seed,
-                     **{name: m[name] for name in HISTORY_METRICS}})
+        rows.append(
+            {
+                "timesteps": timesteps,
+                "wall_time": wall_time,
+                "episode": k,
+                "eval_seed": seed,
+                **{name: m[name] for name in HISTORY_METRICS},
+            }
+        )
         rollouts.append(r)
     return (rows, rollouts) if return_rollouts else rows
 
@@ -55,8 +63,17 @@ def evaluate_policy_rows(model, env: PlanarQuadrupedEnv, cfg: RunConfig, timeste
 # -- training -----------------------------------------------------------------------------
 
 
-def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints, clock: dict,
-              progress: bool, position: int, segments: list[dict], resumed_at: int | None = None):
+def _callback(
+    cfg: RunConfig,
+    eval_env,
+    history: list,
+    checkpoints: Checkpoints,
+    clock: dict,
+    progress: bool,
+    position: int,
+    segments: list[dict],
+    resumed_at: int | None = None,
+):
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
 
@@ -74,9 +91,16 @@ def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints,
 
         def _on_training_start(self) -> None:
             self.evaluated = int(self.model.num_timesteps) // cfg.eval_every
-            self.bar = tqdm(total=cfg.total_steps, initial=int(self.model.num_timesteps),
-                            desc=cfg.run_id[:40], position=position, leave=False,
-                            disable=not progress, mininterval=2.0, unit="step")
+            self.bar = tqdm(
+                total=cfg.total_steps,
+                initial=int(self.model.num_timesteps),
+                desc=cfg.run_id[:40],
+                position=position,
+                leave=False,
+                disable=not progress,
+                mininterval=2.0,
+                unit="step",
+            )
 
         def _evaluate(self, steps: int) -> None:
             rows = evaluate_policy_rows(impl.current_policy(self.model), eval_env, cfg, steps, clock["elapsed"]())
@@ -99,8 +123,13 @@ def _callback(cfg: RunConfig, eval_env, history: list, checkpoints: Checkpoints,
             steps = int(self.model.num_timesteps)
             if on_policy and steps // cfg.eval_every > self.evaluated:
                 self._evaluate(steps)
-            due = steps % cfg.checkpoint_every == 0 if not on_policy else (
-                steps // cfg.checkpoint_every > (steps - cfg.ppo_n_envs * cfg.ppo_n_steps) // cfg.checkpoint_every)
+            due = (
+                steps % cfg.checkpoint_every == 0
+                if not on_policy
+                else (
+                    steps // cfg.checkpoint_every > (steps - cfg.ppo_n_envs * cfg.ppo_n_steps) // cfg.checkpoint_every
+                )
+            )
             if due and 0 < steps < cfg.total_steps and steps != resumed_at:
                 checkpoints.save(self.model, history, clock["elapsed"](), segments)
 
@@ -129,8 +158,13 @@ def remove_temporaries(results_dir: Path, run_id: str) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | None = None,
-              progress: bool = True, position: int = 0) -> dict[str, Any]:
+def train_run(
+    cfg: RunConfig,
+    results_dir: str | Path,
+    cache_dir: str | Path | None = None,
+    progress: bool = True,
+    position: int = 0,
+) -> dict[str, Any]:
     """Train ``cfg`` (or resume it) and write its result folder ``results_dir/<run_id>``.
 
     Returns the run's manifest. A run whose folder is already complete and verified is not
@@ -140,8 +174,13 @@ def train_run(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | N
     return train_or_verify(cfg, results_dir, cache_dir, progress, position)[0]
 
 
-def train_or_verify(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Path | None = None,
-                    progress: bool = True, position: int = 0) -> tuple[dict[str, Any], bool]:
+def train_or_verify(
+    cfg: RunConfig,
+    results_dir: str | Path,
+    cache_dir: str | Path | None = None,
+    progress: bool = True,
+    position: int = 0,
+) -> tuple[dict[str, Any], bool]:
     """:func:`train_run`, and whether this call trained the run (``False``: it was complete)."""
     results_dir = Path(results_dir)
     final = results_dir / cfg.run_id
@@ -165,8 +204,9 @@ def train_or_verify(cfg: RunConfig, results_dir: str | Path, cache_dir: str | Pa
             remove_temporaries(results_dir, cfg.run_id)  # a failed write leaves no half folder
 
 
-def _train_claimed(cfg: RunConfig, final: Path, checkpoints: Checkpoints, progress: bool,
-                   position: int) -> dict[str, Any]:
+def _train_claimed(
+    cfg: RunConfig, final: Path, checkpoints: Checkpoints, progress: bool, position: int
+) -> dict[str, Any]:
     """Train (or resume) and write the run; the caller holds the run's locks."""
     import torch
 
@@ -182,26 +222,38 @@ def _train_claimed(cfg: RunConfig, final: Path, checkpoints: Checkpoints, progre
     # One segment per process that trained the run: when it started, from which step, and
     # with which code, so a run resumed across sessions records every commit it ran under.
     resumed_at = int(model.num_timesteps) if latest is not None else None
-    segments = [*segments, {"started": timestamp(),
-                            "from_steps": int(model.num_timesteps), "commit": commit}]
+    segments = [*segments, {"started": timestamp(), "from_steps": int(model.num_timesteps), "commit": commit}]
 
     remaining = cfg.total_steps - int(model.num_timesteps)
     if remaining > 0:
-        model.learn(total_timesteps=remaining, reset_num_timesteps=latest is None,
-                    callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position,
-                                       segments, resumed_at))
+        model.learn(
+            total_timesteps=remaining,
+            reset_num_timesteps=latest is None,
+            callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position, segments, resumed_at),
+        )
     train_wall = clock["elapsed"]()
 
     steps = int(model.num_timesteps)  # PPO ends at a whole rollout, at or after total_steps
-    _, rollouts = evaluate_policy_rows(learner(cfg.algo).current_policy(model), eval_env, cfg, steps, train_wall,
-                                       return_rollouts=True)
+    _, rollouts = evaluate_policy_rows(
+        learner(cfg.algo).current_policy(model), eval_env, cfg, steps, train_wall, return_rollouts=True
+    )
     manifest = results.write_run(
-        final, cfg, model, history, rollouts, commit=commit,
-        timings={"started": segments[0]["started"] or segments[-1]["started"],
-                 "finished": timestamp(),
-                 "train_wall_s": train_wall, "steps": steps, "steps_per_s": steps / train_wall if train_wall else None,
-                 "torch_threads": torch.get_num_threads(),
-                 "resumed_from_steps": [seg["from_steps"] for seg in segments[1:]], "segments": segments},
+        final,
+        cfg,
+        model,
+        history,
+        rollouts,
+        commit=commit,
+        timings={
+            "started": segments[0]["started"] or segments[-1]["started"],
+            "finished": timestamp(),
+            "train_wall_s": train_wall,
+            "steps": steps,
+            "steps_per_s": steps / train_wall if train_wall else None,
+            "torch_threads": torch.get_num_threads(),
+            "resumed_from_steps": [seg["from_steps"] for seg in segments[1:]],
+            "segments": segments,
+        },
     )
     checkpoints.clear()
     return manifest

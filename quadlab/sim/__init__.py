@@ -16,5 +16,14 @@ from quadlab.sim.env import ENV_ID, OBSERVATION_LAYOUT, PlanarQuadrupedEnv, regi
 from quadlab.sim.gaits import GAITS, GaitMap, make_gait
 from quadlab.sim.model import SPRING_CONDITIONS, build_model
 
-__all__ = ["ENV_ID", "GAITS", "OBSERVATION_LAYOUT", "SPRING_CONDITIONS", "GaitMap", "PlanarQuadrupedEnv",
-           "build_model", "make_gait", "register_envs"]
+__all__ = [
+    "ENV_ID",
+    "GAITS",
+    "OBSERVATION_LAYOUT",
+    "SPRING_CONDITIONS",
+    "GaitMap",
+    "PlanarQuadrupedEnv",
+    "build_model",
+    "make_gait",
+    "register_envs",
+]

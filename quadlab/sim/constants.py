@@ -19,13 +19,9 @@ SIDES = ("l", "r")
 LIMBS = ("h", "f")
 SEGMENTS = ("thigh", "shin", "foot")
 #: The 12 leg joints in actuator order: left hind, left fore, right hind, right fore.
-JOINT_NAMES: tuple[str, ...] = tuple(
-    f"{side}{limb}_{seg}" for side in SIDES for limb in LIMBS for seg in SEGMENTS
-)
+JOINT_NAMES: tuple[str, ...] = tuple(f"{side}{limb}_{seg}" for side in SIDES for limb in LIMBS for seg in SEGMENTS)
 #: The six joint kinds, shared by the left and right copy ("hind_thigh" -> lh_thigh, rh_thigh).
-JOINT_KINDS: tuple[str, ...] = tuple(
-    f"{'hind' if limb == 'h' else 'fore'}_{seg}" for limb in LIMBS for seg in SEGMENTS
-)
+JOINT_KINDS: tuple[str, ...] = tuple(f"{'hind' if limb == 'h' else 'fore'}_{seg}" for limb in LIMBS for seg in SEGMENTS)
 #: Feet in gait-diagram order.
 FEET: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 BODY_NAMES: tuple[str, ...] = ("torso",) + tuple(f"{s}{l}_{g}" for s in SIDES for l in LIMBS for g in SEGMENTS)

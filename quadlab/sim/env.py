@@ -20,15 +20,14 @@ ENV_ID = "quadlab/PlanarQuadruped-v0"
 
 #: Names of the 29 observation entries, in order (recorded in every artifact's manifest).
 OBSERVATION_LAYOUT: tuple[str, ...] = (
-    ("rootz", "rooty")
-    + JOINT_NAMES
-    + ("rootx_vel", "rootz_vel", "rooty_vel")
-    + tuple(f"{j}_vel" for j in JOINT_NAMES)
+    ("rootz", "rooty") + JOINT_NAMES + ("rootx_vel", "rootz_vel", "rooty_vel") + tuple(f"{j}_vel" for j in JOINT_NAMES)
 )
 
 # MuJoCo's warnings for a diverged state; it resets the state itself when one fires.
-_BAD_STATE = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                                   mujoco.mjtWarning.mjWARN_BADQACC))
+_BAD_STATE = tuple(
+    int(w)
+    for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+)
 
 
 class PlanarQuadrupedEnv(gym.Env):
@@ -177,8 +176,11 @@ class PlanarQuadrupedEnv(gym.Env):
         self.render_mode = render_mode
 
         self.model = build_model(
-            springs=springs, stiffness_scale=stiffness_scale, damping_scale=damping_scale,
-            joints=joints, body_masses=body_masses,
+            springs=springs,
+            stiffness_scale=stiffness_scale,
+            damping_scale=damping_scale,
+            joints=joints,
+            body_masses=body_masses,
         )
         self.data = mujoco.MjData(self.model)
         self.dt = self.model.opt.timestep * self.frame_skip
@@ -324,8 +326,9 @@ class PlanarQuadrupedEnv(gym.Env):
         spec = mujoco.mjtState.mjSTATE_INTEGRATION
         physics = np.asarray(state["physics"], dtype=np.float64)
         if physics.shape != (mujoco.mj_stateSize(self.model, spec),):
-            raise ValueError(f"physics state has shape {physics.shape}, this model needs "
-                             f"({mujoco.mj_stateSize(self.model, spec)},)")
+            raise ValueError(
+                f"physics state has shape {physics.shape}, this model needs ({mujoco.mj_stateSize(self.model, spec)},)"
+            )
         warnings = np.asarray(state["warnings"])
         if warnings.shape != (len(self.data.warning),):
             raise ValueError(f"warnings must have shape ({len(self.data.warning)},), got {warnings.shape}")

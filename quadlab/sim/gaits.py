@@ -65,10 +65,14 @@ class GaitMap:
             raise ValueError(f"GaitMap.now must have shape (12, action_dim), got {now.shape}")
         _check_finite("now", now)
         object.__setattr__(self, "now", now)
-        if (not isinstance(self.delay, (int, np.integer)) or isinstance(self.delay, bool)
-                or not 0 <= self.delay <= MAX_GAIT_DELAY):
-            raise ValueError(f"delay must be an integer number of control steps >= 0 and <= {MAX_GAIT_DELAY}, "
-                             f"got {self.delay!r}")
+        if (
+            not isinstance(self.delay, (int, np.integer))
+            or isinstance(self.delay, bool)
+            or not 0 <= self.delay <= MAX_GAIT_DELAY
+        ):
+            raise ValueError(
+                f"delay must be an integer number of control steps >= 0 and <= {MAX_GAIT_DELAY}, got {self.delay!r}"
+            )
         if self.delayed is not None:
             delayed = np.asarray(self.delayed, dtype=np.float64)
             if delayed.shape != now.shape:
@@ -96,8 +100,9 @@ def _check_finite(name: str, matrix: np.ndarray) -> None:
     bad = np.argwhere(~np.isfinite(matrix))
     if len(bad):
         row, col = (int(i) for i in bad[0])
-        raise ValueError(f"GaitMap.{name} must contain finite numbers, got {float(matrix[row, col])!r} "
-                         f"at [{row}, {col}]")
+        raise ValueError(
+            f"GaitMap.{name} must contain finite numbers, got {float(matrix[row, col])!r} at [{row}, {col}]"
+        )
 
 
 class GaitMapper:

@@ -24,8 +24,20 @@ from quadlab.sim.constants import BODY_NAMES, FEET, JOINT_KINDS, JOINT_NAMES, LI
 from quadlab.util.validate import finite_number
 
 __all__ = [
-    "BODY_NAMES", "FEET", "JOINT_KINDS", "JOINT_NAMES", "JOINT_PROPERTIES", "LIMBS", "MAX_DAMPING_SCALE",
-    "MAX_STIFFNESS_SCALE", "SEGMENTS", "SIDES", "SPRING_CONDITIONS", "build_model", "joint_table", "model_spec",
+    "BODY_NAMES",
+    "FEET",
+    "JOINT_KINDS",
+    "JOINT_NAMES",
+    "JOINT_PROPERTIES",
+    "LIMBS",
+    "MAX_DAMPING_SCALE",
+    "MAX_STIFFNESS_SCALE",
+    "SEGMENTS",
+    "SIDES",
+    "SPRING_CONDITIONS",
+    "build_model",
+    "joint_table",
+    "model_spec",
     "total_mass",
 ]
 
@@ -35,12 +47,30 @@ MODEL_FILE = "planar_quadruped.xml"
 #: authors' released models. Stiffness is the same in all three (the paper's text says both
 #: were changed; the released files change only damping).
 SPRING_CONDITIONS: dict[str, dict[str, float]] = {
-    "default": {"hind_thigh": 6.0, "hind_shin": 4.5, "hind_foot": 3.0,
-                "fore_thigh": 4.5, "fore_shin": 3.0, "fore_foot": 1.5},
-    "min": {"hind_thigh": 7.5, "hind_shin": 6.0, "hind_foot": 4.5,
-            "fore_thigh": 6.0, "fore_shin": 4.5, "fore_foot": 3.0},
-    "max": {"hind_thigh": 4.5, "hind_shin": 3.0, "hind_foot": 1.5,
-            "fore_thigh": 3.5, "fore_shin": 2.0, "fore_foot": 0.5},
+    "default": {
+        "hind_thigh": 6.0,
+        "hind_shin": 4.5,
+        "hind_foot": 3.0,
+        "fore_thigh": 4.5,
+        "fore_shin": 3.0,
+        "fore_foot": 1.5,
+    },
+    "min": {
+        "hind_thigh": 7.5,
+        "hind_shin": 6.0,
+        "hind_foot": 4.5,
+        "fore_thigh": 6.0,
+        "fore_shin": 4.5,
+        "fore_foot": 3.0,
+    },
+    "max": {
+        "hind_thigh": 4.5,
+        "hind_shin": 3.0,
+        "hind_foot": 1.5,
+        "fore_thigh": 3.5,
+        "fore_shin": 2.0,
+        "fore_foot": 0.5,
+    },
 }
 JOINT_PROPERTIES = ("stiffness", "damping", "armature")
 
@@ -69,9 +99,7 @@ def _joints_for(key: str) -> list[str]:
         return [j for j in JOINT_NAMES if _kind_of(j) == key]
     if key == "all":
         return list(JOINT_NAMES)
-    raise ValueError(
-        f"unknown joint {key!r}; allowed: 'all', one of {list(JOINT_KINDS)} or {list(JOINT_NAMES)}"
-    )
+    raise ValueError(f"unknown joint {key!r}; allowed: 'all', one of {list(JOINT_KINDS)} or {list(JOINT_NAMES)}")
 
 
 def model_spec(
@@ -169,19 +197,21 @@ def joint_table(model: mujoco.MjModel) -> list[dict[str, Any]]:
         k = float(model.jnt_stiffness[jid])
         c = float(model.dof_damping[dof])
         omega = math.sqrt(k / inertia) if k > 0 else 0.0
-        rows.append({
-            "joint": name,
-            "range_lo": float(model.jnt_range[jid][0]),
-            "range_hi": float(model.jnt_range[jid][1]),
-            "stiffness": k,
-            "damping": c,
-            "armature": float(model.dof_armature[dof]),
-            "gear": float(model.actuator_gear[i][0]),
-            "inertia": inertia,
-            "natural_frequency_hz": omega / (2 * math.pi),
-            "damping_ratio": c / (2 * math.sqrt(k * inertia)) if k > 0 else float("inf"),
-            "max_static_deflection": float(model.actuator_gear[i][0]) / k if k > 0 else float("inf"),
-        })
+        rows.append(
+            {
+                "joint": name,
+                "range_lo": float(model.jnt_range[jid][0]),
+                "range_hi": float(model.jnt_range[jid][1]),
+                "stiffness": k,
+                "damping": c,
+                "armature": float(model.dof_armature[dof]),
+                "gear": float(model.actuator_gear[i][0]),
+                "inertia": inertia,
+                "natural_frequency_hz": omega / (2 * math.pi),
+                "damping_ratio": c / (2 * math.sqrt(k * inertia)) if k > 0 else float("inf"),
+                "max_static_deflection": float(model.actuator_gear[i][0]) / k if k > 0 else float("inf"),
+            }
+        )
     return rows
 
 

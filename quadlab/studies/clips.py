@@ -34,9 +34,15 @@ class Clip:
         return len(self.frames) / self.fps
 
 
-def gait_clip(gait: str, results: ExperimentResults | None = None, seconds: float | None = None,
-              warmup: float | None = None, size: tuple[int, int] = (320, 240), seed: int = 0,
-              target_speed: float = 3.0) -> Clip | None:
+def gait_clip(
+    gait: str,
+    results: ExperimentResults | None = None,
+    seconds: float | None = None,
+    warmup: float | None = None,
+    size: tuple[int, int] = (320, 240),
+    seed: int = 0,
+    target_speed: float = 3.0,
+) -> Clip | None:
     """A clip of ``gait`` running: ``seconds`` of video (default 2 in quick mode, 5
     otherwise) after ``warmup`` seconds that are simulated but not shown (default 1, or 2).
 
@@ -69,8 +75,9 @@ def gait_clip(gait: str, results: ExperimentResults | None = None, seconds: floa
         source, run_id = "learned", cfg.run_id
         title = f"{gait}: learned policy (seed {cfg.seed})"
     elif gait in RHYTHMS:
-        env = make_env(RunConfig(gait=gait, target_speed=target_speed), render_mode="rgb_array",
-                       width=width, height=height)
+        env = make_env(
+            RunConfig(gait=gait, target_speed=target_speed), render_mode="rgb_array", width=width, height=height
+        )
         policy = sine_policy(env, **RHYTHMS[gait])
         source, run_id = "open-loop", None
         title = f"{gait}: hand-made open-loop rhythm, not learned"
@@ -79,7 +86,7 @@ def gait_clip(gait: str, results: ExperimentResults | None = None, seconds: floa
     skip = int(round(warmup / env.dt))
     frames, _ = render_episode(policy, env, seed=seed, steps=skip + int(round(seconds / env.dt)))
     env.close()
-    return Clip(gait, frames[skip + 1:], 1.0 / env.dt, source, title, run_id)
+    return Clip(gait, frames[skip + 1 :], 1.0 / env.dt, source, title, run_id)
 
 
 def clips_html(clips: Sequence[Clip | None], crf: int = 30) -> str:
@@ -106,7 +113,8 @@ def clips_html(clips: Sequence[Clip | None], crf: int = 30) -> str:
             f'<video controls autoplay muted loop playsinline width="{width}" height="{height}">'
             f'<source src="data:video/mp4;base64,{b64}" type="video/mp4"/>'
             f"Your browser cannot play this H.264 video.</video>"
-            f'<figcaption style="font-size:small">{html.escape(c.title)}</figcaption></figure>')
+            f'<figcaption style="font-size:small">{html.escape(c.title)}</figcaption></figure>'
+        )
     return '<div class="quadlab-clips" style="display:flex; flex-wrap:wrap; gap:1.5em">' + "".join(parts) + "</div>"
 
 

@@ -35,8 +35,9 @@ def _per_action(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
     try:
         arr = np.broadcast_to(arr, shape).copy()
     except ValueError:
-        raise ValueError(f"{name} must be a number or {shape[0]} numbers (one per action), "
-                         f"got shape {arr.shape}") from None
+        raise ValueError(
+            f"{name} must be a number or {shape[0]} numbers (one per action), got shape {arr.shape}"
+        ) from None
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     return arr

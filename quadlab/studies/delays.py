@@ -15,8 +15,9 @@ import pandas as pd
 from quadlab.util.validate import integer
 
 
-def stride_lag_of_delay(delay_steps: int | np.ndarray, stride_frequency_hz: float | np.ndarray,
-                        dt: float = 0.05) -> float | np.ndarray:
+def stride_lag_of_delay(
+    delay_steps: int | np.ndarray, stride_frequency_hz: float | np.ndarray, dt: float = 0.05
+) -> float | np.ndarray:
     """The left-right phase lag (fraction of a stride, in [0, 1)) that a delay of
     ``delay_steps`` control steps of ``dt`` s produces in a rhythm of ``stride_frequency_hz``:
     ``(delay_steps * dt * f) mod 1``."""
@@ -25,8 +26,9 @@ def stride_lag_of_delay(delay_steps: int | np.ndarray, stride_frequency_hz: floa
     return float(lag) if np.ndim(lag) == 0 else lag
 
 
-def hidden_state_divergence(gait: str = "delayed-gallop", gait_delay: int | None = None,
-                            warmup: int = 40, horizon: int = 40, seed: int = 0) -> pd.DataFrame:
+def hidden_state_divergence(
+    gait: str = "delayed-gallop", gait_delay: int | None = None, warmup: int = 40, horizon: int = 40, seed: int = 0
+) -> pd.DataFrame:
     """Same observation and same actions, yet different futures?
 
     Two copies of the environment are driven for ``warmup`` control steps with different

@@ -34,8 +34,12 @@ def standing_hip_height(duration: float = 6.0, **model_kwargs) -> float:
     return float(np.mean([data.joint(f"{s}{l}_thigh").xanchor[2] for s in "lr" for l in "hf"]))
 
 
-def open_loop_energy(amplitudes: Sequence[float] = (0.7, 0.85, 1.0), gaits: Sequence[str] = ("gallop", "trot"),
-                     episode_steps: int = 1000, seed: int = 0) -> pd.DataFrame:
+def open_loop_energy(
+    amplitudes: Sequence[float] = (0.7, 0.85, 1.0),
+    gaits: Sequence[str] = ("gallop", "trot"),
+    episode_steps: int = 1000,
+    seed: int = 0,
+) -> pd.DataFrame:
     """Distance and energy of the hand-made rhythms of :data:`quadlab.studies.controllers.RHYTHMS`,
     played at several amplitudes with the gallop and trot mappings (one episode each, reset
     seed ``seed``). Columns ``name, gait, amplitude, distance, mean_speed, energy_index,
@@ -54,11 +58,20 @@ def open_loop_energy(amplitudes: Sequence[float] = (0.7, 0.85, 1.0), gaits: Sequ
             r, _ = run_episode(sine_policy(env, **rhythm), env, seed=seed)
             m = rollout_metrics(r)
             d = m["distance"]
-            rows.append({"name": f"{gait} rhythm, amplitude {amp:g}", "gait": gait, "amplitude": float(amp),
-                         "distance": d, "mean_speed": m["mean_speed"], "energy_index": m["energy_index"],
-                         "energy_index_per_metre": m["energy_index"] / d if d > 0 else math.nan,
-                         "positive_work": m["positive_work"], "energy_per_metre": m["energy_per_metre"],
-                         "cost_of_transport": m["cost_of_transport"]})
+            rows.append(
+                {
+                    "name": f"{gait} rhythm, amplitude {amp:g}",
+                    "gait": gait,
+                    "amplitude": float(amp),
+                    "distance": d,
+                    "mean_speed": m["mean_speed"],
+                    "energy_index": m["energy_index"],
+                    "energy_index_per_metre": m["energy_index"] / d if d > 0 else math.nan,
+                    "positive_work": m["positive_work"],
+                    "energy_per_metre": m["energy_per_metre"],
+                    "cost_of_transport": m["cost_of_transport"],
+                }
+            )
         env.close()
     return pd.DataFrame(rows)
 
@@ -75,9 +88,14 @@ def _nice_slopes(slopes: np.ndarray, count: int = 3) -> list[float]:
     return sorted(set(out))
 
 
-def plot_energy_vs_distance(per_run: pd.DataFrame | None = None, yardsticks: pd.DataFrame | None = None,
-                            labels: Mapping[str, str] | None = None, colors: Mapping[str, str] | None = None,
-                            mass: float | None = None, title: str | None = None) -> Figure:
+def plot_energy_vs_distance(
+    per_run: pd.DataFrame | None = None,
+    yardsticks: pd.DataFrame | None = None,
+    labels: Mapping[str, str] | None = None,
+    colors: Mapping[str, str] | None = None,
+    mass: float | None = None,
+    title: str | None = None,
+) -> Figure:
     """Left: energy index (paper Eq. 3) against distance; right: positive joint work against
     distance. Dashed lines through the origin are lines of equal energy index per metre
     (left) and of equal cost of transport (right): a point further along a line is faster,
@@ -119,15 +137,25 @@ def plot_energy_vs_distance(per_run: pd.DataFrame | None = None, yardsticks: pd.
         cot = (drawn["positive_work"] / (mass * G * drawn["distance"])).to_numpy(dtype=float)
         per_metre = (drawn["energy_index"] / drawn["distance"]).to_numpy(dtype=float)
         for ax, y, slopes, scale, fmt in (
-                (ax_index, "energy_index", _nice_slopes(per_metre), 1.0, "{:g} per m"),
-                (ax_work, "positive_work", _nice_slopes(cot), mass * G, "CoT {:g}")):
+            (ax_index, "energy_index", _nice_slopes(per_metre), 1.0, "{:g} per m"),
+            (ax_work, "positive_work", _nice_slopes(cot), mass * G, "CoT {:g}"),
+        ):
             y_max = float(drawn[y].max()) * 1.2
             for s in slopes:
                 slope = s * scale
                 x_end = min(d_max, y_max / slope)
                 ax.plot([0.0, x_end], [0.0, slope * x_end], ls="--", lw=0.8, color="0.6", zorder=1)
-                ax.annotate(fmt.format(s), (x_end, slope * x_end), xytext=(-4, -2), textcoords="offset points",
-                            fontsize="x-small", color="0.4", ha="right", va="top", annotation_clip=True)
+                ax.annotate(
+                    fmt.format(s),
+                    (x_end, slope * x_end),
+                    xytext=(-4, -2),
+                    textcoords="offset points",
+                    fontsize="x-small",
+                    color="0.4",
+                    ha="right",
+                    va="top",
+                    annotation_clip=True,
+                )
             ax.set_xlim(0, d_max)
             ax.set_ylim(0, y_max)
         ax_index.legend(fontsize="x-small", loc="lower right")

@@ -41,8 +41,13 @@ def demo_config(gait: str = "gallop", **overrides: Any) -> RunConfig:
     """
     if is_quick():
         return RunConfig(gait=gait, **overrides).quick()
-    settings = {"total_steps": DEMO_STEPS, "eval_every": DEMO_EVAL_EVERY, "eval_episodes": 1,
-                "checkpoint_every": DEMO_STEPS, **overrides}
+    settings = {
+        "total_steps": DEMO_STEPS,
+        "eval_every": DEMO_EVAL_EVERY,
+        "eval_episodes": 1,
+        "checkpoint_every": DEMO_STEPS,
+        **overrides,
+    }
     return RunConfig(gait=gait, **settings)
 
 
@@ -51,8 +56,10 @@ def describe_budget(config: RunConfig) -> str:
     episodes", with "(quick mode)" appended for a quick-mode budget."""
     reference = RunConfig()
     quick = config.hidden == reference.quick().hidden and config.total_steps <= reference.quick().total_steps
-    text = (f"{config.total_steps:,} steps, networks of {format_setting(config.hidden)} units, "
-            f"{config.episode_steps}-step episodes")
+    text = (
+        f"{config.total_steps:,} steps, networks of {format_setting(config.hidden)} units, "
+        f"{config.episode_steps}-step episodes"
+    )
     return text + (" (quick mode)" if quick else "")
 
 

@@ -113,8 +113,14 @@ def drop_test(duration: float = 6.0, model: mujoco.MjModel | None = None, **mode
         angles[k] = data.qpos[joint_adr]
         contact[k] = _touching(model, data)
     time = (np.arange(steps) + 1) * model.opt.timestep
-    return DropTest(time=time, torso_height=height, pitch=pitch, joint_angles=angles, foot_contact=contact,
-                    final_qpos=data.qpos.copy())
+    return DropTest(
+        time=time,
+        torso_height=height,
+        pitch=pitch,
+        joint_angles=angles,
+        foot_contact=contact,
+        final_qpos=data.qpos.copy(),
+    )
 
 
 # --------------------------------------------------------------------------- free vibration
@@ -267,8 +273,9 @@ def held_deflection(joint: str, ctrl: float = 1.0, duration: float = 3.0, **mode
     return angles[1] - angles[0]
 
 
-def forced_amplitude(stiffness: float, damping: float, inertia: float, torque: float,
-                     frequency_hz: float | np.ndarray) -> float | np.ndarray:
+def forced_amplitude(
+    stiffness: float, damping: float, inertia: float, torque: float, frequency_hz: float | np.ndarray
+) -> float | np.ndarray:
     """Steady-state swing amplitude (rad) of ``I q'' + c q' + k q = torque sin(2 pi f t)``:
     ``torque / sqrt((k - I w^2)^2 + (c w)^2)`` with ``w = 2 pi f``.
 

@@ -56,8 +56,15 @@ class DrivenSwing:
         return self.positive_work / self.amplitude**2 if self.amplitude > 0 else math.nan
 
 
-def driven_swing(joint: str, frequency_hz: float, ctrl: float = 0.5, cycles: int = 4,
-                 settle: float = 2.0, model: mujoco.MjModel | None = None, **model_kwargs) -> DrivenSwing:
+def driven_swing(
+    joint: str,
+    frequency_hz: float,
+    ctrl: float = 0.5,
+    cycles: int = 4,
+    settle: float = 2.0,
+    model: mujoco.MjModel | None = None,
+    **model_kwargs,
+) -> DrivenSwing:
     """Drive ``joint`` of the held body (:func:`quadlab.studies.passive.held_model`: torso fixed in
     the air, legs free) with a sine command of amplitude ``ctrl`` at ``frequency_hz``, let
     the start transient die out for ``settle`` s, then measure ``cycles`` cycles. At half
@@ -102,15 +109,18 @@ def driven_swing(joint: str, frequency_hz: float, ctrl: float = 0.5, cycles: int
             power[i] = gear * u * data.qvel[dof]
     measured_cycles = n_measure * dt * frequency_hz
     return DrivenSwing(
-        joint=joint, frequency_hz=frequency_hz, torque=gear * ctrl,
+        joint=joint,
+        frequency_hz=frequency_hz,
+        torque=gear * ctrl,
         amplitude=float(0.5 * (angles.max() - angles.min())),
         positive_work=float(np.sum(np.clip(power, 0.0, None)) * dt / measured_cycles),
         net_work=float(np.sum(power) * dt / measured_cycles),
     )
 
 
-def linear_swing_cost(stiffness: float, damping: float, inertia: float,
-                      frequency_hz: float | np.ndarray) -> float | np.ndarray:
+def linear_swing_cost(
+    stiffness: float, damping: float, inertia: float, frequency_hz: float | np.ndarray
+) -> float | np.ndarray:
     """Positive motor work per cycle per squared swing amplitude (J/rad²) for the linear
     joint ``I q'' + c q' + k q = tau0 sin(w t)`` in steady state.
 

@@ -158,8 +158,13 @@ class TwinRun:
         return self.twin_contacts[:, list(HIND_SWAP_FEET)]
 
 
-def hind_swap_twin(gait: str | GaitMap = "trot", policy: Callable[[Any], Any] | None = None,
-                   seed: int = 0, steps: int = 400, **env_kwargs: Any) -> TwinRun:
+def hind_swap_twin(
+    gait: str | GaitMap = "trot",
+    policy: Callable[[Any], Any] | None = None,
+    seed: int = 0,
+    steps: int = 400,
+    **env_kwargs: Any,
+) -> TwinRun:
     """Simulate ``gait`` with ``policy`` and, next to it, a twin that starts from the same
     state with the left and right hind legs exchanged and is driven at every step by
     ``S @ action`` (:func:`hind_swap_action_map`). If MuJoCo treats the two hind legs alike,
@@ -206,8 +211,15 @@ def hind_swap_twin(gait: str | GaitMap = "trot", policy: Callable[[Any], Any] | 
         twin_contacts.append(tinfo["foot_contact"])
         if term or trunc or tterm or ttrunc:
             break
-    return TwinRun(np.asarray(errors), np.asarray(contacts), np.asarray(twin_contacts), env.dt,
-                   float(env.data.qpos[0] - x0), float(twin.data.qpos[0] - tx0), s)
+    return TwinRun(
+        np.asarray(errors),
+        np.asarray(contacts),
+        np.asarray(twin_contacts),
+        env.dt,
+        float(env.data.qpos[0] - x0),
+        float(twin.data.qpos[0] - tx0),
+        s,
+    )
 
 
 __all__ = [

@@ -12,8 +12,15 @@ from typing import Any
 import numpy as np
 
 
-def finite_number(name: str, value: Any, minimum: float | None = None, *, above: float | None = None,
-                  maximum: float | None = None, below: float | None = None) -> float:
+def finite_number(
+    name: str,
+    value: Any,
+    minimum: float | None = None,
+    *,
+    above: float | None = None,
+    maximum: float | None = None,
+    below: float | None = None,
+) -> float:
     """``value`` as a float, which must be finite, ``>= minimum``, ``> above``,
     ``<= maximum`` and ``< below`` (each bound only when given). Booleans are refused:
     ``True`` is not a speed."""
@@ -26,9 +33,13 @@ def finite_number(name: str, value: Any, minimum: float | None = None, *, above:
         number = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {allowed}, got {value!r}") from None
-    if (not math.isfinite(number) or (minimum is not None and number < minimum)
-            or (above is not None and number <= above) or (maximum is not None and number > maximum)
-            or (below is not None and number >= below)):
+    if (
+        not math.isfinite(number)
+        or (minimum is not None and number < minimum)
+        or (above is not None and number <= above)
+        or (maximum is not None and number > maximum)
+        or (below is not None and number >= below)
+    ):
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
     return number
 
