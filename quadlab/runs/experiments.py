@@ -8,6 +8,9 @@ trot-gallop    gallop and trot at target speeds 3 and 5          Fig. 4
 springs        gallop at speed 3, spring conditions min/default  Fig. 5
                /max
 paper          the union: 7 conditions x 3 seeds = 21 runs
+paper-ppo      the same 7 conditions with PPO, seeds 0-9 = 70 runs
+ppo-tune       PPO, seed 0: gallop, trot, none at speed 3;       (tuning)
+               gallop and trot at speed 5 (a subset of paper-ppo)
 =============  ================================================  ==========
 
 A user grid is a YAML file such as::
@@ -45,7 +48,13 @@ _CONDITIONS: dict[str, list[dict[str, Any]]] = {
     "trot-gallop": [{"gait": g, "target_speed": v} for g in ("gallop", "trot") for v in (3.0, 5.0)],
     "springs": [{"gait": "gallop", "target_speed": 3.0, "springs": s} for s in ("min", "default", "max")],
 }
-EXPERIMENTS: tuple[str, ...] = (*_CONDITIONS, "paper")
+#: PPO's grids: the paper's conditions with the fast learner, at ten seeds (valid statistics
+#: need more than three), and the five conditions its settings were tuned on (seed 0 only).
+PPO_SEEDS = tuple(range(10))
+_PPO_TUNE = [{"gait": g, "target_speed": 3.0} for g in ("gallop", "trot", "none")] + [
+    {"gait": g, "target_speed": 5.0} for g in ("gallop", "trot")
+]
+EXPERIMENTS: tuple[str, ...] = (*_CONDITIONS, "paper", "paper-ppo", "ppo-tune")
 _FILE_KEYS = ("name", "seeds", "base", "grid", "conditions")
 #: What a grid file may set per run: every field but the seed, which comes from ``seeds``.
 _SETTINGS = sorted(f.name for f in dataclasses.fields(RunConfig) if f.name != "seed")
@@ -57,6 +66,15 @@ def _dedup(configs: list[RunConfig]) -> list[RunConfig]:
         if cfg.run_id not in seen:
             seen.add(cfg.run_id)
             out.append(cfg)
+    return out
+
+
+def _dedup_dicts(conditions: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Conditions in order of first appearance, each once (the paper's grids share two)."""
+    out: list[dict[str, Any]] = []
+    for cond in conditions:
+        if cond not in out:
+            out.append(cond)
     return out
 
 
@@ -183,6 +201,11 @@ def experiment_configs(name: str, quick: bool | None = None, seeds: Any = None) 
         return _build(_CONDITIONS[name], SEEDS if seeds is None else _seeds(seeds), {}, quick)
     if name == "paper":
         return _dedup([c for n in _CONDITIONS for c in experiment_configs(n, quick, seeds)])
+    if name == "paper-ppo":
+        conditions = _dedup_dicts([c for n in _CONDITIONS for c in _CONDITIONS[n]])
+        return _build(conditions, PPO_SEEDS if seeds is None else _seeds(seeds), {"algo": "ppo"}, quick)
+    if name == "ppo-tune":
+        return _build(_PPO_TUNE, (0,) if seeds is None else _seeds(seeds), {"algo": "ppo"}, quick)
     path = Path(name)
     if path.suffix in {".yaml", ".yml", ".py"}:
         if not path.exists():

@@ -19,6 +19,7 @@ from __future__ import annotations
 import glob
 import shutil
 import time
+from collections.abc import Callable
 from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
@@ -73,6 +74,7 @@ def _callback(
     position: int,
     segments: list[dict],
     resumed_at: int | None = None,
+    on_evaluation: Callable[[list[dict]], None] | None = None,
 ):
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
@@ -108,6 +110,8 @@ def _callback(
             checkpoints.write_progress(steps, clock["elapsed"]())
             self.bar.set_postfix(distance=f"{np.mean([r['distance'] for r in rows]):.1f}")
             self.evaluated = steps // cfg.eval_every
+            if on_evaluation is not None:
+                on_evaluation(history)
 
         def _on_step(self) -> bool:
             steps = int(self.model.num_timesteps)
@@ -164,14 +168,17 @@ def train_run(
     cache_dir: str | Path | None = None,
     progress: bool = True,
     position: int = 0,
+    on_evaluation: Callable[[list[dict]], None] | None = None,
 ) -> dict[str, Any]:
     """Train ``cfg`` (or resume it) and write its result folder ``results_dir/<run_id>``.
 
     Returns the run's manifest. A run whose folder is already complete and verified is not
     trained again. Raises ``ValueError`` before training if the results or cache folder is not
-    writable, and :class:`RunBusy` if another process is training the run.
+    writable, and :class:`RunBusy` if another process is training the run. ``on_evaluation``,
+    if given, is called with the history so far (a list of row dicts) after every evaluation,
+    e.g. to redraw a learning curve while the run trains.
     """
-    return train_or_verify(cfg, results_dir, cache_dir, progress, position)[0]
+    return train_or_verify(cfg, results_dir, cache_dir, progress, position, on_evaluation)[0]
 
 
 def train_or_verify(
@@ -180,6 +187,7 @@ def train_or_verify(
     cache_dir: str | Path | None = None,
     progress: bool = True,
     position: int = 0,
+    on_evaluation: Callable[[list[dict]], None] | None = None,
 ) -> tuple[dict[str, Any], bool]:
     """:func:`train_run`, and whether this call trained the run (``False``: it was complete)."""
     results_dir = Path(results_dir)
@@ -199,13 +207,18 @@ def train_or_verify(
             return results.verify_run(final), False
         remove_temporaries(results_dir, cfg.run_id)  # left by a killed process
         try:
-            return _train_claimed(cfg, final, checkpoints, progress, position), True
+            return _train_claimed(cfg, final, checkpoints, progress, position, on_evaluation), True
         finally:
             remove_temporaries(results_dir, cfg.run_id)  # a failed write leaves no half folder
 
 
 def _train_claimed(
-    cfg: RunConfig, final: Path, checkpoints: Checkpoints, progress: bool, position: int
+    cfg: RunConfig,
+    final: Path,
+    checkpoints: Checkpoints,
+    progress: bool,
+    position: int,
+    on_evaluation: Callable[[list[dict]], None] | None = None,
 ) -> dict[str, Any]:
     """Train (or resume) and write the run; the caller holds the run's locks."""
     import torch
@@ -229,7 +242,9 @@ def _train_claimed(
         model.learn(
             total_timesteps=remaining,
             reset_num_timesteps=latest is None,
-            callback=_callback(cfg, eval_env, history, checkpoints, clock, progress, position, segments, resumed_at),
+            callback=_callback(
+                cfg, eval_env, history, checkpoints, clock, progress, position, segments, resumed_at, on_evaluation
+            ),
         )
     train_wall = clock["elapsed"]()
 

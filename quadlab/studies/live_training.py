@@ -1,14 +1,18 @@
-"""A live training run for the classroom: the paper's networks, a budget of minutes.
+"""A live training run for the classroom: a gait learned while you watch.
 
-:func:`demo_config` sizes the run (3,000 steps outside quick mode, a minute or two on one
-core; seconds in quick mode), :func:`describe_budget` says it in words and
-:func:`train_demo` trains it in a temporary folder, so nothing is written into the
-repository, and returns a :class:`DemoRun`.
+:func:`demo_config` sizes the run: PPO (:mod:`quadlab.runs.ppo`) with the gallop map,
+:data:`DEMO_STEPS` steps outside quick mode (a few minutes on one core, enough to run 100 m
+in a 50 s evaluation), seconds in quick mode. :func:`train_demo` trains it in a temporary
+folder, so nothing is written into the repository, redrawing its learning curve after every
+evaluation (:class:`LiveCurve`: a figure updated in place in a notebook, a printed line
+elsewhere), and returns a :class:`DemoRun`, whose :meth:`DemoRun.clip` films the learned gait.
+:func:`describe_budget` says the budget in words.
 """
 
 from __future__ import annotations
 
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -21,26 +25,26 @@ from quadlab.util.quick import is_quick
 
 if TYPE_CHECKING:
     from quadlab.measure.rollout import Rollout
+    from quadlab.studies.clips import Clip
+
+#: Budget of the live run outside quick mode: PPO's gallop first runs 100 m after about
+#: 450k steps (about 2 minutes on one core of the 2-core machine), so 600k leave a margin.
+DEMO_STEPS = 600_000
+#: Steps between the live run's evaluations (one 50 s episode each).
+DEMO_EVAL_EVERY = 20_000
 
 
-#: Budget of the live demonstration run outside quick mode (a minute or two on one core).
-DEMO_STEPS = 3000
+def demo_config(gait: str = "gallop", algo: str = "ppo", **overrides: Any) -> RunConfig:
+    """A short live training run.
 
-
-DEMO_EVAL_EVERY = 500
-
-
-def demo_config(gait: str = "gallop", **overrides: Any) -> RunConfig:
-    """A short live training run with the paper's networks and settings.
-
-    Outside quick mode: :data:`DEMO_STEPS` steps (the first ``learning_starts`` = 1000 of
-    them random), one full-length evaluation episode every :data:`DEMO_EVAL_EVERY` steps,
-    no checkpoints; a minute or two on one core. In quick mode: :meth:`RunConfig.quick`
-    (600 steps, small networks, seconds). ``overrides`` are applied first (in quick mode the
-    quick budgets then win, as with :func:`quadlab.runs.config.default_config`).
+    Outside quick mode: :data:`DEMO_STEPS` steps of ``algo`` (PPO by default, the learner
+    that learns a gait in minutes; ``"sac"`` gives the paper's learner, which needs far longer),
+    one full-length evaluation episode every :data:`DEMO_EVAL_EVERY` steps, no checkpoints.
+    In quick mode: :meth:`RunConfig.quick` (seconds). ``overrides`` are applied first (in quick
+    mode the quick budgets then win, as with :func:`quadlab.runs.config.default_config`).
     """
     if is_quick():
-        return RunConfig(gait=gait, **overrides).quick()
+        return RunConfig(gait=gait, algo=algo, **overrides).quick()
     settings = {
         "total_steps": DEMO_STEPS,
         "eval_every": DEMO_EVAL_EVERY,
@@ -48,19 +52,80 @@ def demo_config(gait: str = "gallop", **overrides: Any) -> RunConfig:
         "checkpoint_every": DEMO_STEPS,
         **overrides,
     }
-    return RunConfig(gait=gait, **settings)
+    return RunConfig(gait=gait, algo=algo, **settings)
 
 
 def describe_budget(config: RunConfig) -> str:
-    """A run's budget in words, e.g. "3,000 steps, networks of 256 × 256 units, 1000-step
-    episodes", with "(quick mode)" appended for a quick-mode budget."""
-    reference = RunConfig()
-    quick = config.hidden == reference.quick().hidden and config.total_steps <= reference.quick().total_steps
+    """A run's budget in words, e.g. "600,000 steps of PPO (16 environments), networks of
+    128 × 128 units, 1000-step episodes", with "(quick mode)" for a quick-mode budget."""
+    quick = config == config.quick()
+    if config.algo == "ppo":
+        learner, hidden = f"PPO ({config.ppo_n_envs} environments)", config.ppo_hidden
+    else:
+        learner, hidden = "SAC", config.hidden
     text = (
-        f"{config.total_steps:,} steps, networks of {format_setting(config.hidden)} units, "
+        f"{config.total_steps:,} steps of {learner}, networks of {format_setting(hidden)} units, "
         f"{config.episode_steps}-step episodes"
     )
     return text + (" (quick mode)" if quick else "")
+
+
+class LiveCurve:
+    """Redraws a run's learning curve (distance per evaluation against wall time) after every
+    evaluation: in a notebook, one figure updated in place; elsewhere (or with
+    ``figure=False``), one printed line per evaluation. Pass it as ``on_evaluation``."""
+
+    def __init__(self, title: str, target: float | None = 100.0, figure: bool | None = None) -> None:
+        self.title, self.target = title, target
+        self.figure = _in_notebook() if figure is None else bool(figure)
+        self.lines: list[str] = []
+        self._handle: Any = None
+        self._started = time.perf_counter()
+        if self.figure:
+            import matplotlib.pyplot as plt
+            from IPython.display import display
+
+            self.fig, self.ax = plt.subplots(figsize=(6, 3.2), dpi=150)
+            plt.close(self.fig)  # shown through the display handle only, not again by the backend
+            self._handle = display(self.fig, display_id=True)
+
+    def __call__(self, history: list[dict]) -> None:
+        curve = _curve(history)
+        last = curve.iloc[-1]
+        line = f"{int(last['timesteps']):>9,} steps  {last['wall_time']:6.0f} s  distance {last['distance']:6.1f} m"
+        self.lines.append(line)
+        if not self.figure:
+            print(line, flush=True)
+            return
+        ax = self.ax
+        ax.clear()
+        ax.plot(curve["wall_time"] / 60, curve["distance"], marker="o", ms=3)
+        if self.target is not None:
+            ax.axhline(self.target, color="0.5", ls="--", lw=1, label=f"{self.target:g} m")
+            ax.legend(loc="lower right", fontsize="small")
+        ax.set_xlabel("wall time (min)")
+        ax.set_ylabel("distance in 50 s (m)")
+        ax.set_title(f"{self.title}: {line.split('distance')[1].strip()} after {last['wall_time']:.0f} s")
+        self.fig.tight_layout()
+        self._handle.update(self.fig)
+
+
+def _in_notebook() -> bool:
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    shell = get_ipython()
+    return shell is not None and "IPKernelApp" in shell.config
+
+
+def _curve(history: list[dict] | pd.DataFrame) -> pd.DataFrame:
+    frame = pd.DataFrame(history)
+    return (
+        frame.groupby("timesteps", sort=True)
+        .agg(distance=("distance", "mean"), wall_time=("wall_time", "max"))
+        .reset_index()
+    )
 
 
 @dataclass
@@ -82,22 +147,47 @@ class DemoRun:
     def steps_per_s(self) -> float:
         return float(self.manifest["timings"]["steps_per_s"])
 
+    def first_reach(self, metres: float = 100.0) -> tuple[float, float]:
+        """``(wall seconds, steps)`` of the first evaluation that ran ``metres``; NaNs if none did."""
+        curve = _curve(self.history)
+        hit = curve[curve["distance"] >= metres]
+        if hit.empty:
+            return float("nan"), float("nan")
+        return float(hit["wall_time"].iloc[0]), float(hit["timesteps"].iloc[0])
 
-def train_demo(config: RunConfig, threads: int = 1) -> DemoRun:
+    def clip(self, seconds: float | None = None, size: tuple[int, int] = (320, 240)) -> Clip:
+        """A video of the learned gait (``seconds`` after a short warm-up; 2 s in quick mode,
+        5 s otherwise), for :func:`quadlab.studies.clips.show_clips`."""
+        from quadlab.measure.render import render_episode
+        from quadlab.runs.config import make_env
+        from quadlab.studies.clips import Clip
+
+        seconds = (2.0 if is_quick() else 5.0) if seconds is None else float(seconds)
+        env = make_env(self.config, render_mode="rgb_array", width=int(size[0]), height=int(size[1]))
+        skip = int(round(1.0 / env.dt))
+        frames, _ = render_episode(self.policy, env, seed=0, steps=skip + int(round(seconds / env.dt)))
+        env.close()
+        title = f"{self.config.gait}: the live run's policy after {self.config.total_steps:,} steps"
+        return Clip(self.config.gait, frames[skip + 1 :], 1.0 / env.dt, "learned", title, self.config.run_id)
+
+
+def train_demo(config: RunConfig, threads: int = 1, live: bool | LiveCurve = True) -> DemoRun:
     """Train ``config`` with :func:`quadlab.runs.training.train_run` in a temporary folder (results
     and checkpoints are deleted afterwards; nothing is written into the repository) with
-    ``threads`` torch threads, as the sweep does, and return what it produced."""
+    ``threads`` torch threads, as the sweep does, and return what it produced. With ``live``
+    (default), the learning curve is redrawn after every evaluation (:class:`LiveCurve`)."""
     import torch
 
     from quadlab.runs.results import load_final_rollouts, load_history, load_policy
     from quadlab.runs.training import train_run
 
+    curve = live if isinstance(live, LiveCurve) else LiveCurve(f"live run ({config.gait})") if live else None
     previous = torch.get_num_threads()
     torch.set_num_threads(int(threads))
     try:
         with tempfile.TemporaryDirectory(prefix="quadlab-demo-") as tmp:
             results, cache = Path(tmp) / "results", Path(tmp) / "cache"
-            manifest = train_run(config, results, cache, progress=False)
+            manifest = train_run(config, results, cache, progress=False, on_evaluation=curve)
             history = load_history([config], results)
             rollouts = load_final_rollouts(config, results)
             policy = load_policy(results / config.run_id)
@@ -109,8 +199,9 @@ def train_demo(config: RunConfig, threads: int = 1) -> DemoRun:
 __all__ = [
     "DEMO_STEPS",
     "DEMO_EVAL_EVERY",
+    "DemoRun",
+    "LiveCurve",
     "demo_config",
     "describe_budget",
-    "DemoRun",
     "train_demo",
 ]
