@@ -153,3 +153,38 @@ def test_describe_gait_labels_counts_final_episodes_per_condition():
     assert tables.describe_gait_labels(gaits.iloc[0:0]) == []
     with pytest.raises(ValueError, match="labels"):
         tables.describe_gait_labels(gaits.drop(columns="labels"))
+
+
+def test_learner_table_puts_learners_side_by_side():
+    def history(run, condition, wall_scale, distances):
+        rows = []
+        for k, d in enumerate(distances):
+            for episode in range(2):
+                rows.append(
+                    {
+                        "run_id": run,
+                        "condition": condition,
+                        "seed": 0,
+                        "timesteps": 1000 * (k + 1),
+                        "wall_time": 60.0 * wall_scale * (k + 1),
+                        "episode": episode,
+                        "distance": d,
+                        "return": -d,
+                        "energy_index": 10.0,
+                    }
+                )
+        return pd.DataFrame(rows)
+
+    sac = history("s", "gallop-v3-default", 10, [20, 60, 120, 130])
+    ppo = pd.concat(
+        [
+            history("p0", "gallop-v3-default", 1, [50, 110, 140, 140]),
+            history("p1", "gallop-v3-default", 1, [40, 90, 100, 150]),
+        ]
+    )
+    table = tables.learner_table({"sac": sac, "ppo": ppo}, window=2).set_index("learner")
+    assert table.loc["sac", "reach_min"] == 30.0 and table.loc["sac", "steps"] == 4000
+    assert table.loc["ppo", "runs"] == 2 and table.loc["ppo", "reach_min_lo"] == 2.0
+    assert table.loc["ppo", "reach_min_hi"] == 3.0 and table.loc["ppo", "reach_min"] == 2.5
+    assert table.loc["ppo", "distance"] == pytest.approx((140 + 125) / 2)
+    assert table.loc["sac", "wall_min"] == 40.0

@@ -337,3 +337,52 @@ __all__ = [
     "left_joint_table",
     "map_text",
 ]
+
+
+# --------------------------------------------------------------------------- learners
+
+
+def learner_table(
+    histories: Mapping[str, pd.DataFrame],
+    conditions: Sequence[str] | None = None,
+    metres: float = 100.0,
+    window: int = FINAL_WINDOW,
+) -> pd.DataFrame:
+    """Learners side by side per condition: one row per (learner, condition) with the number
+    of runs, the budget (``steps``, the largest evaluated step; ``wall_min``, the median run's
+    wall time in minutes, evaluations included), the final ``distance``, ``return`` and
+    ``energy_index`` (each run's mean over its last ``window`` evaluations, then the mean
+    across runs), and the wall time at which runs first ran ``metres`` (``reach_min``: median
+    across runs; ``reach_min_lo``/``_hi``: the fastest and slowest; NaN where none did).
+    ``histories`` maps a learner's name to its tidy history (:func:`quadlab.runs.results.load_history`).
+    """
+    from quadlab.analysis.curves import time_to_reach
+
+    rows = []
+    for name, history in histories.items():
+        if history.empty:
+            continue
+        finals = per_run_final(history, ("distance", "return", "energy_index"), window)
+        reach = time_to_reach(history, metres)
+        for condition in conditions if conditions is not None else sorted(history["condition"].unique()):
+            h = history[history["condition"] == condition]
+            if h.empty:
+                continue
+            f = finals[finals["condition"] == condition]
+            r = reach.loc[reach["condition"] == condition, "wall_time"] / 60
+            rows.append(
+                {
+                    "learner": name,
+                    "condition": condition,
+                    "runs": int(h["run_id"].nunique()),
+                    "steps": int(h["timesteps"].max()),
+                    "wall_min": float(h.groupby("run_id")["wall_time"].max().median() / 60),
+                    "distance": float(f["distance"].mean()),
+                    "return": float(f["return"].mean()),
+                    "energy_index": float(f["energy_index"].mean()),
+                    "reach_min": float(r.median()),
+                    "reach_min_lo": float(r.min()),
+                    "reach_min_hi": float(r.max()),
+                }
+            )
+    return pd.DataFrame(rows)
