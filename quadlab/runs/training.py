@@ -1,12 +1,13 @@
 """Train one run, top to bottom: build the learner, evaluate on a schedule, checkpoint,
 resume after a crash, and write the result folder.
 
-:func:`train_run` trains a :class:`~quadlab.runs.config.RunConfig` with Stable-Baselines3's
-SAC (:mod:`quadlab.runs.sac`), evaluates the deterministic policy every ``eval_every`` steps
-on a separate environment, checkpoints every ``checkpoint_every`` steps into a cache folder
-outside git (:mod:`quadlab.runs.checkpoints`), resumes from the latest checkpoint after a
-crash, and finally writes the run's result folder (:mod:`quadlab.runs.results`) under a
-temporary name that is renamed when complete.
+:func:`train_run` trains a :class:`~quadlab.runs.config.RunConfig` with its learner
+(Stable-Baselines3's SAC, :mod:`quadlab.runs.sac`, the paper's; or PPO over many environments,
+:mod:`quadlab.runs.ppo`; see :mod:`quadlab.runs.learners`), evaluates the deterministic
+policy every ``eval_every`` steps on a separate environment, checkpoints every
+``checkpoint_every`` steps into a cache folder outside git (:mod:`quadlab.runs.checkpoints`),
+resumes from the latest checkpoint after a crash, and finally writes the run's result
+folder (:mod:`quadlab.runs.results`) under a temporary name that is renamed when complete.
 
 Two processes never train one run at once: while a run trains, its process holds two locks,
 ``<results>/.<run_id>.lock`` (the result folder and its temporary ``.<run_id>.tmp-<pid>``) and
