@@ -6,6 +6,25 @@ transitions, and no replay buffer has to be kept. Two things SAC does not need m
 here: the observations are normalised by running statistics (``VecNormalize``), and so are
 the rewards (scaled by the running spread of the discounted return).
 
+**The settings** (the ``ppo_*`` fields of :class:`~quadlab.runs.config.RunConfig`, and its
+``learning_rate`` 3e-4 and ``gamma`` 0.99): 16 environments x 256 steps per rollout,
+minibatches of 512, 10 epochs, GAE lambda 0.95, clip 0.2, no entropy bonus, initial log-std
+-1, 128 x 128 networks, 2M steps. They were chosen by measurement on the 2-core machine
+(experiment ``ppo-tune``, seed 0, and ``scripts/grids/ppo-variants.yaml``; table:
+``python scripts/learner_table.py``), one setting for every condition:
+
+- with it, the final distance (last 10 evaluations) is within 5 % of SAC's shipped finals or
+  better at speed 3 for all three maps (gallop 144.6 m vs 142.8, trot 146.7 vs 151.6, none
+  138.7 vs 144.8) and for the trot at speed 5 (195.5 vs 186.3); the gallop at speed 5 falls
+  short (154.6 vs 191.0 m). The return is better than SAC's for the trot (-596 vs -732 at
+  speed 3, -1800 vs -2000 at 5) and worse for the gallop and no map (-692 vs -543, -883 vs
+  -537, -2624 vs -1861 at speed 5): PPO settles on gaits that spend more on the motors;
+- a learning rate of 1e-3 learnt the energy faster but was unstable (the gallop fell from
+  147 to 108 m late in training; final -1202), so 3e-4 stays;
+- twice the budget (4M steps) did not close the gap in return (gallop -782, no map -820;
+  the first 2M steps are bit-identical to the 2M run), so 2M stays: it is the run that
+  finishes in about 10-12 minutes with two runs side by side on the 2-core machine.
+
 The observation statistics are part of the policy: a PPO result folder holds them beside the
 network (``normalization.npz``, plain arrays; and ``vecnormalize.pkl``, SB3's own format), and
 :class:`NormalizedPolicy` applies them wherever the policy is evaluated, rendered or loaded.
