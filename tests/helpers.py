@@ -20,3 +20,26 @@ def sweep_command(grid: Path, results: Path, cache: Path, *options: str) -> list
         str(cache),
         *options,
     ]
+
+
+def kill_when(cmd: list[str], ready, env: dict[str, str], cwd: Path, timeout: float = 240.0) -> bool:
+    """Start ``cmd`` in a process group of its own, SIGKILL the whole group as soon as
+    ``ready()`` is true (or after ``timeout`` seconds), and say whether it became true."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(
+        cmd, cwd=cwd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env
+    )
+    deadline = time.time() + timeout
+    try:
+        while time.time() < deadline:
+            if ready():
+                return True
+            time.sleep(0.1)
+        return False
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()

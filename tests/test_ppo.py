@@ -3,17 +3,15 @@
 import dataclasses
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import torch
-from helpers import sweep_command
+from helpers import kill_when, sweep_command
 
 from quadlab.measure.metrics import evaluate
 from quadlab.runs.config import RunConfig, make_env
@@ -166,17 +164,8 @@ def test_a_ppo_sweep_survives_sigkill_and_resumes(tmp_path):
     results, cache = tmp_path / "results", tmp_path / "cache"
     cmd = sweep_command(grid, results, cache, "--workers", "2", "--no-progress")
     env = {**os.environ, "QUADLAB_QUICK": "0"}
-    proc = subprocess.Popen(
-        cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env
-    )
-    deadline = time.time() + 240
-    try:
-        while time.time() < deadline and not list(cache.glob("checkpoints/*/latest.json")):
-            time.sleep(0.1)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-    assert list(cache.glob("checkpoints/*/latest.json")), "no checkpoint was written before the kill"
+    ready = kill_when(cmd, lambda: list(cache.glob("checkpoints/*/latest.json")), env, ROOT)
+    assert ready, "no checkpoint was written before the kill"
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr
     from quadlab.runs.experiments import experiment_configs

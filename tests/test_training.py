@@ -1,16 +1,14 @@
 import json
 import os
 import re
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import sweep_command
+from helpers import kill_when, sweep_command
 
 from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
 from quadlab.runs.experiments import experiment_configs
@@ -340,22 +338,13 @@ def test_sweep_survives_sigkill_and_resumes(tmp_path):
     cmd = sweep_command(grid, results, cache, "--workers", "2", "--no-progress")
     # The grid file carries its own small budgets; quick mode would shrink them further.
     env = {**os.environ, "QUADLAB_QUICK": "0"}
-    proc = subprocess.Popen(
-        cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env
-    )
-    deadline = time.time() + 240
-    try:
-        while time.time() < deadline:
-            done = [p for p in results.glob("*") if not p.name.startswith(".")] if results.exists() else []
-            partial = list(cache.glob("checkpoints/*/latest.json"))
-            if done and partial:
-                break
-            time.sleep(0.2)
-        else:
-            pytest.fail("the sweep never had a finished run and a checkpointed one at the same time")
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+
+    def finished():
+        return [p for p in results.glob("*") if not p.name.startswith(".")] if results.exists() else []
+
+    ready = kill_when(cmd, lambda: finished() and list(cache.glob("checkpoints/*/latest.json")), env, ROOT)
+    assert ready, "the sweep never had a finished run and a checkpointed one at the same time"
+    done = finished()
     finished_before = {p.name: (p / "manifest.json").read_text() for p in done}
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr
