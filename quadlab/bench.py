@@ -155,11 +155,13 @@ def _learn_worker(args: tuple[str, str, float, float, int]) -> dict:
 
 
 def _first_reach(rows: list[dict], metres: float) -> tuple[float, float]:
+    """``(wall seconds, steps)`` of the first evaluation that ran ``metres`` (NaNs if none)."""
     import pandas as pd
 
-    evals = pd.DataFrame(rows).groupby("timesteps").agg(distance=("distance", "mean"), wall=("wall_time", "max"))
-    hit = evals[evals["distance"] >= metres]
-    return (float(hit["wall"].iloc[0]), float(hit.index[0])) if len(hit) else (float("nan"), float("nan"))
+    from quadlab.analysis.curves import time_to_reach
+
+    reach = time_to_reach(pd.DataFrame(rows).assign(run_id="bench"), metres).iloc[0]
+    return float(reach["wall_time"]), float(reach["timesteps"])
 
 
 def bench_learn(

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from quadlab.runs.config import RunConfig, make_env
-from quadlab.runs.errors import ResultMismatch
+from quadlab.runs.errors import check_made_by
 from quadlab.util.io import atomic_write_json
 
 #: Files of a PPO run's final policy inside its result folder.
@@ -116,9 +116,8 @@ def make_ppo(cfg: RunConfig, venv: Any = None):
 
 def current_policy(model: Any) -> NormalizedPolicy:
     """The model's policy with the current normalisation (a view: it follows training)."""
-    rms = model.get_env().obs_rms
     venv = model.get_env()
-    return NormalizedPolicy(model.policy, rms.mean, rms.var, venv.clip_obs, venv.epsilon)
+    return NormalizedPolicy(model.policy, venv.obs_rms.mean, venv.obs_rms.var, venv.clip_obs, venv.epsilon)
 
 
 # -- result folders -----------------------------------------------------------------------
@@ -146,7 +145,7 @@ def load_policy(folder: Path) -> NormalizedPolicy:
     from stable_baselines3.common.policies import ActorCriticPolicy
 
     folder = Path(folder)
-    _check_made_by(folder, "ppo")
+    check_made_by(folder, "ppo")
     policy = ActorCriticPolicy.load(str(folder / "policy.pt"), device="cpu")
     with np.load(folder / "normalization.npz") as z:
         return NormalizedPolicy(policy, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]))
@@ -235,13 +234,3 @@ def _set_monitor_state(env: Any, state: dict[str, Any]) -> None:
 
 def make_model(cfg: RunConfig):
     return make_ppo(cfg)
-
-
-def _check_made_by(folder: Path, algo: str) -> None:
-    """Refuse a result folder whose manifest says another learner made it."""
-    path = Path(folder) / "manifest.json"
-    if path.is_file():
-        config = json.loads(path.read_text()).get("config", {})
-        made_by = config.get("algo", "sac") if isinstance(config, dict) else "sac"
-        if made_by != algo:
-            raise ResultMismatch(f"{Path(folder).name} was trained with {made_by}, not {algo}")

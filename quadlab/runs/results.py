@@ -35,7 +35,7 @@ import pandas as pd
 
 from quadlab.measure.rollout import Rollout, load_rollouts, save_rollouts
 from quadlab.runs.config import HISTORY_COLUMNS, RunConfig
-from quadlab.runs.errors import ResultMismatch
+from quadlab.runs.errors import ResultMismatch, learner_of, refuse_other_learner
 from quadlab.runs.learners import learner
 from quadlab.runs.provenance import git_commit, package_versions, quadlab_version
 from quadlab.sim.env import OBSERVATION_LAYOUT
@@ -311,7 +311,7 @@ def load_policy(folder: str | Path, algo: str | None = None):
     normalisation). With ``algo``, a run made by another learner is refused."""
     folder = Path(folder)
     m = verify_run(folder)
-    made_by = m["config"].get("algo", "sac")
-    if algo is not None and algo != made_by:
-        raise ResultMismatch(f"{folder.name} was trained with {made_by}, not {algo}")
+    made_by = learner_of(m["config"])
+    if algo is not None:
+        refuse_other_learner(folder, made_by, algo)
     return learner(made_by).load_policy(folder)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from quadlab.runs.config import RunConfig, make_env
-from quadlab.runs.errors import ResultMismatch
+from quadlab.runs.errors import check_made_by
 from quadlab.sim.env import PlanarQuadrupedEnv
 from quadlab.util.io import atomic_write_json
 
@@ -137,7 +137,7 @@ def save_policy(model, folder: Path) -> None:
 def load_policy(folder: Path):
     from stable_baselines3.sac.policies import Actor
 
-    _check_made_by(folder, "sac")
+    check_made_by(folder, "sac")
     return Actor.load(str(Path(folder) / "policy.pt"), device="cpu")
 
 
@@ -160,13 +160,3 @@ def load_model(folder: Path, cfg: RunConfig):
     if exact:
         load_resume_state(model, folder)
     return model
-
-
-def _check_made_by(folder: Path, algo: str) -> None:
-    """Refuse a result folder whose manifest says another learner made it."""
-    path = Path(folder) / "manifest.json"
-    if path.is_file():
-        config = json.loads(path.read_text()).get("config", {})
-        made_by = config.get("algo", "sac") if isinstance(config, dict) else "sac"
-        if made_by != algo:
-            raise ResultMismatch(f"{Path(folder).name} was trained with {made_by}, not {algo}")

@@ -82,6 +82,7 @@ def _callback(
 
     impl = learner(cfg.algo)
     on_policy = cfg.algo == "ppo"
+    per_rollout = cfg.ppo_n_envs * cfg.ppo_n_steps if on_policy else 1  # steps between rollout starts
 
     class EvaluateAndCheckpoint(BaseCallback):
         """Evaluate every ``eval_every`` steps and checkpoint every ``checkpoint_every``.
@@ -128,13 +129,9 @@ def _callback(
             steps = int(self.model.num_timesteps)
             if on_policy and steps // cfg.eval_every > self.evaluated:
                 self._evaluate(steps)
-            due = (
-                steps % cfg.checkpoint_every == 0
-                if not on_policy
-                else (
-                    steps // cfg.checkpoint_every > (steps - cfg.ppo_n_envs * cfg.ppo_n_steps) // cfg.checkpoint_every
-                )
-            )
+            # Due when the steps since the last rollout start crossed a multiple (SAC's
+            # rollouts are one step, so that is every multiple itself).
+            due = steps // cfg.checkpoint_every > (steps - per_rollout) // cfg.checkpoint_every
             if due and 0 < steps < cfg.total_steps and steps != resumed_at:
                 checkpoints.save(self.model, history, clock["elapsed"](), segments)
 

@@ -149,11 +149,10 @@ class DemoRun:
 
     def first_reach(self, metres: float = 100.0) -> tuple[float, float]:
         """``(wall seconds, steps)`` of the first evaluation that ran ``metres``; NaNs if none did."""
-        curve = _curve(self.history)
-        hit = curve[curve["distance"] >= metres]
-        if hit.empty:
-            return float("nan"), float("nan")
-        return float(hit["wall_time"].iloc[0]), float(hit["timesteps"].iloc[0])
+        from quadlab.analysis.curves import time_to_reach
+
+        reach = time_to_reach(self.history, metres).iloc[0]
+        return float(reach["wall_time"]), float(reach["timesteps"])
 
     def clip(self, seconds: float | None = None, size: tuple[int, int] = (320, 240)) -> Clip:
         """A video of the learned gait (``seconds`` after a short warm-up; 2 s in quick mode,
