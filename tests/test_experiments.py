@@ -194,3 +194,19 @@ def test_a_wrong_python_grid_file(tmp_path, body, message):
 def test_seeds_cannot_be_given_for_a_python_grid_file(tmp_path):
     path = _write(tmp_path, "CONFIGS = [{'gait': 'trot'}]\n", name="grid.py")
     assert _error(path, seeds=[1]) == f"{path}: seeds cannot be given for a Python grid file (its CONFIGS set them)"
+
+
+def test_the_ppo_science_grids():
+    paper_ppo = experiment_configs("paper-ppo", quick=False)
+    energy = experiment_configs("energy-speed", quick=False)
+    assert len(paper_ppo) == 70 and len(energy) == 90
+    assert {c.algo for c in paper_ppo + energy} == {"ppo"}
+    assert sorted({c.target_speed for c in energy}) == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    assert {c.gait for c in energy} == {"none", "gallop", "trot"}
+    assert sorted({c.seed for c in energy}) == [0, 1, 2, 3, 4]
+    # Where a condition matches, the two experiments share the run (same id, trained once).
+    shared = {c.run_id for c in paper_ppo} & {c.run_id for c in energy}
+    assert len(shared) == 25
+    both = experiment_configs("scripts/grids/ppo-science.py", quick=False)
+    assert {c.run_id for c in both} == {c.run_id for c in paper_ppo} | {c.run_id for c in energy}
+    assert len(both) == 135

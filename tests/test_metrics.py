@@ -80,9 +80,15 @@ def test_rollouts_round_trip_compactly(tmp_path):
     rollouts = [run_episode(random_policy(env, s), env, seed=s)[0] for s in range(3)]
     path = tmp_path / "r.npz"
     save_rollouts(rollouts, path)
-    assert path.stat().st_size < 200_000, "three recorded episodes must stay compact"
+    # Random actions are the worst case for compression (a trained gallop's three episodes
+    # take about 55 kB, 19 kB of them the physics-rate contacts and forces).
+    assert path.stat().st_size < 320_000, "three recorded episodes must stay compact"
     back = load_rollouts(path)
     assert len(back) == 3
+    assert back[1].foot_contact_substeps.shape == (rollouts[1].steps, 5, 4)
+    np.testing.assert_array_equal(back[1].foot_contact_substeps, rollouts[1].foot_contact_substeps)
+    np.testing.assert_array_equal(back[1].foot_contact_substeps[:, -1], back[1].foot_contact)
+    np.testing.assert_allclose(back[1].foot_force_substeps, rollouts[1].foot_force_substeps, rtol=1e-3, atol=1e-2)
     np.testing.assert_array_equal(back[1].foot_contact, rollouts[1].foot_contact)
     np.testing.assert_allclose(back[1].velocity, rollouts[1].velocity)
     np.testing.assert_allclose(back[1].ctrl, rollouts[1].ctrl, atol=0.5 / 127 + 1e-9)
@@ -92,3 +98,41 @@ def test_rollouts_round_trip_compactly(tmp_path):
     assert b["distance"] == pytest.approx(a["distance"])
     assert b["energy_index"] == pytest.approx(a["energy_index"], rel=1e-2)
     assert b["positive_work"] == pytest.approx(a["positive_work"], rel=1e-2)
+
+
+def test_rollouts_recorded_before_physics_rate_contacts_still_load(tmp_path):
+    env = gym.make(quadlab.ENV_ID, gait="gallop", episode_steps=50)
+    rollout = run_episode(random_policy(env, 0), env, seed=0)[0]
+    arrays = rollout.to_arrays()
+    del arrays["foot_contact_substeps"], arrays["foot_force_substeps"]
+    old = type(rollout).from_arrays(arrays)
+    assert old.foot_contact_substeps is None and old.foot_force_substeps is None
+    np.testing.assert_array_equal(old.foot_contact, rollout.foot_contact)
+
+
+def test_physics_rate_contacts_match_stepping_one_physics_step_at_a_time():
+    """Row k of a control step is the touch sensor at its k-th physics step, read from an
+    independent copy of the model stepped by hand."""
+    import mujoco
+
+    env = gym.make(quadlab.ENV_ID, gait="none", episode_steps=200)
+    base = env.unwrapped
+    env.reset(seed=3)
+    shadow = mujoco.MjData(base.model)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        state = np.empty(mujoco.mj_stateSize(base.model, mujoco.mjtState.mjSTATE_INTEGRATION))
+        mujoco.mj_getState(base.model, base.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_setState(base.model, shadow, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        action = rng.uniform(-1, 1, 12)
+        _, _, terminated, truncated, info = env.step(action)
+        shadow.ctrl[:] = base.data.ctrl
+        expected = []
+        for _ in range(base.frame_skip):
+            mujoco.mj_step(base.model, shadow)
+            expected.append(shadow.sensordata[:4].copy())
+        np.testing.assert_array_equal(info["foot_force_substeps"], np.array(expected))
+        np.testing.assert_array_equal(info["foot_contact_substeps"], np.array(expected) > 0)
+        np.testing.assert_array_equal(info["foot_contact_substeps"][-1], info["foot_contact"])
+        assert terminated is False
+    assert info["foot_contact_substeps"].any(), "the feet touched the floor at some point"

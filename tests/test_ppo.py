@@ -204,3 +204,32 @@ def test_cli_trains_ppo(tmp_path):
     run_id = json.loads(r.stdout)["run_id"]
     assert run_id.startswith("ppo-gallop-v3-default-s0-")
     verify_run(tmp_path / "r" / run_id)
+
+
+def test_training_environments_pass_a_lean_info_and_learn_the_same():
+    """PPO's training copies drop the per-step measurements from ``info`` (for speed); the
+    learner must not notice: the same weights as with the full info."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from quadlab.runs.ppo import make_ppo, make_vec_env
+
+    torch.set_num_threads(1)
+    cfg = quick_ppo(gait="trot", seed=2)
+    lean = make_vec_env(cfg)
+    lean.reset()
+    _, _, _, infos = lean.step(np.zeros((cfg.ppo_n_envs, 6)))
+    assert set(infos[0]) - {"TimeLimit.truncated"} == {"unstable"}  # the second is SB3's
+    full = VecNormalize(
+        DummyVecEnv([lambda: Monitor(make_env(cfg)) for _ in range(cfg.ppo_n_envs)]),
+        norm_obs=True,
+        norm_reward=True,
+        clip_obs=10.0,
+        gamma=cfg.gamma,
+    )
+    weights = []
+    for venv in (make_vec_env(cfg), full):
+        model = make_ppo(cfg, venv)
+        model.learn(2 * cfg.ppo_n_envs * cfg.ppo_n_steps)
+        weights.append(torch.cat([p.detach().flatten() for p in model.policy.parameters()]))
+    assert torch.equal(weights[0], weights[1])

@@ -46,7 +46,11 @@ class Rollout:
     Arrays: ``velocity`` (T,), ``x_position`` (T,), ``torso_height`` (T,), ``ctrl`` (T, 12)
     applied controls, ``torque`` (T, 12) N·m, ``joint_power`` (T, 12) W, ``foot_contact``
     (T, 4) bool in LF, RF, LH, RH order, ``foot_force`` (T, 4) N, ``reward`` (T,).
-    Also ``dt``, ``target_speed``, ``energy_weight``, ``mass``, ``gear`` (12,) and ``unstable``.
+    At physics rate, ``foot_contact_substeps`` (T, frame_skip, 4) bool and
+    ``foot_force_substeps`` (T, frame_skip, 4) N (row k of step t at ``(t + k / frame_skip) x
+    dt`` after the start; ``None`` in rollouts recorded before quadlab 0.3, see
+    :mod:`quadlab.analysis.replay`). Also ``dt``, ``target_speed``, ``energy_weight``,
+    ``mass``, ``gear`` (12,) and ``unstable``.
     """
 
     velocity: np.ndarray
@@ -64,6 +68,8 @@ class Rollout:
     mass: float
     gear: np.ndarray
     unstable: bool = False
+    foot_contact_substeps: np.ndarray | None = None
+    foot_force_substeps: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -76,7 +82,7 @@ class Rollout:
         torques are gear x control and rewards follow from Eq. 1. Controls are stored as
         int8 (steps of 1/127), per-joint power and foot forces as float16.
         """
-        return {
+        arrays = {
             "x_start": np.float64(self.x_position[0] - self.velocity[0] * self.dt) if self.steps else np.float64(0.0),
             "velocity": self.velocity.astype(np.float32),
             "torso_height": self.torso_height.astype(np.float16),
@@ -87,6 +93,11 @@ class Rollout:
             "foot_force": self.foot_force.astype(np.float16),
             "scalars": np.array([self.dt, self.target_speed, self.energy_weight, self.mass, float(self.unstable)]),
         }
+        if self.foot_contact_substeps is not None:
+            arrays["foot_contact_substeps"] = np.asarray(self.foot_contact_substeps, dtype=bool)
+        if self.foot_force_substeps is not None:
+            arrays["foot_force_substeps"] = np.asarray(self.foot_force_substeps).astype(np.float16)
+        return arrays
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> Rollout:
@@ -110,7 +121,13 @@ class Rollout:
             mass=mass,
             gear=gear,
             unstable=bool(unstable),
+            foot_contact_substeps=_optional(arrays, "foot_contact_substeps", bool),
+            foot_force_substeps=_optional(arrays, "foot_force_substeps", np.float64),
         )
+
+
+def _optional(arrays: dict[str, np.ndarray], name: str, dtype: Any) -> np.ndarray | None:
+    return np.asarray(arrays[name], dtype=dtype) if name in arrays else None
 
 
 def run_episode(
@@ -136,6 +153,8 @@ def run_episode(
             "joint_power",
             "foot_contact",
             "foot_force",
+            "foot_contact_substeps",
+            "foot_force_substeps",
             "reward",
         )
     }
@@ -154,6 +173,8 @@ def run_episode(
         cols["joint_power"].append(info["joint_power"])
         cols["foot_contact"].append(info["foot_contact"])
         cols["foot_force"].append(info["foot_force"])
+        cols["foot_contact_substeps"].append(info["foot_contact_substeps"])
+        cols["foot_force_substeps"].append(info["foot_force_substeps"])
         cols["reward"].append(reward)
         if render:
             frames.append(env.render())

@@ -11,6 +11,8 @@ paper          the union: 7 conditions x 3 seeds = 21 runs
 paper-ppo      the same 7 conditions with PPO, seeds 0-9 = 70 runs
 ppo-tune       PPO, seed 0: gallop, trot, none at speed 3;       (tuning)
                gallop and trot at speed 5 (a subset of paper-ppo)
+energy-speed   PPO: none, gallop, trot at target speeds 1-6,     (pointed
+               seeds 0-4 = 90 runs (25 shared with paper-ppo)    to)
 =============  ================================================  ==========
 
 A user grid is a YAML file such as::
@@ -54,7 +56,11 @@ PPO_SEEDS = tuple(range(10))
 _PPO_TUNE = [{"gait": g, "target_speed": 3.0} for g in ("gallop", "trot", "none")] + [
     {"gait": g, "target_speed": 5.0} for g in ("gallop", "trot")
 ]
-EXPERIMENTS: tuple[str, ...] = (*_CONDITIONS, "paper", "paper-ppo", "ppo-tune")
+#: The energy-speed curves the paper points to (its Discussion) but does not measure.
+ENERGY_SPEED_SEEDS = tuple(range(5))
+ENERGY_SPEEDS = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+_ENERGY_SPEED = [{"gait": g, "target_speed": v} for g in ("none", "gallop", "trot") for v in ENERGY_SPEEDS]
+EXPERIMENTS: tuple[str, ...] = (*_CONDITIONS, "paper", "paper-ppo", "ppo-tune", "energy-speed")
 _FILE_KEYS = ("name", "seeds", "base", "grid", "conditions")
 #: What a grid file may set per run: every field but the seed, which comes from ``seeds``.
 _SETTINGS = sorted(f.name for f in dataclasses.fields(RunConfig) if f.name != "seed")
@@ -206,6 +212,9 @@ def experiment_configs(name: str, quick: bool | None = None, seeds: Any = None) 
         return _build(conditions, PPO_SEEDS if seeds is None else _seeds(seeds), {"algo": "ppo"}, quick)
     if name == "ppo-tune":
         return _build(_PPO_TUNE, (0,) if seeds is None else _seeds(seeds), {"algo": "ppo"}, quick)
+    if name == "energy-speed":
+        chosen = ENERGY_SPEED_SEEDS if seeds is None else _seeds(seeds)
+        return _build(_ENERGY_SPEED, chosen, {"algo": "ppo"}, quick)
     path = Path(name)
     if path.suffix in {".yaml", ".yml", ".py"}:
         if not path.exists():

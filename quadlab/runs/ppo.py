@@ -44,6 +44,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from quadlab.runs.config import RunConfig, make_env
@@ -77,12 +78,27 @@ class NormalizedPolicy:
         return action, None
 
 
+class TrainingInfo(gym.Wrapper):
+    """Keeps only ``unstable`` of the environment's per-step ``info`` while PPO trains.
+
+    SB3's ``DummyVecEnv`` deep-copies every environment's info dict at every step, and the
+    environment's carries seven arrays of measurements that the learner never reads: the copy
+    took 13 % of a PPO run's wall time (3.29k steps/s with it, 3.77k without, same weights
+    after 61k steps; measured with ``cProfile`` on the 2-core machine). Evaluations and
+    rollouts use the full environment.
+    """
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, {"unstable": info["unstable"]}
+
+
 def make_vec_env(cfg: RunConfig):
     """``ppo_n_envs`` copies of the run's environment in one process, normalised."""
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    venv = DummyVecEnv([lambda: Monitor(make_env(cfg)) for _ in range(cfg.ppo_n_envs)])
+    venv = DummyVecEnv([lambda: Monitor(TrainingInfo(make_env(cfg))) for _ in range(cfg.ppo_n_envs)])
     return VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=cfg.gamma)
 
 

@@ -95,6 +95,11 @@ class PlanarQuadrupedEnv(gym.Env):
     joint_power         torque x (joint angle change over the step) / dt (W), per joint
     foot_contact        bool[4], floor contact of LF, RF, LH, RH
     foot_force          float[4], normal contact force on each foot (N)
+    foot_contact_       bool[frame_skip, 4], floor contact at every physics step of the
+    substeps            control step (row k at k x 0.01 s after its start; the last row is
+                        ``foot_contact``)
+    foot_force_         float[frame_skip, 4], the normal forces likewise (N)
+    substeps
     unstable            True when the step diverged (the episode then terminates)
     ==================  ==============================================================
 
@@ -117,7 +122,8 @@ class PlanarQuadrupedEnv(gym.Env):
       impossible speeds count as divergence (blow-ups that used to run on); stiffness and
       damping scales outside the integrator's range, non-finite gait maps and delays above
       ``MAX_GAIT_DELAY`` are refused; reset returns an info dict; ``metadata["render_fps"]``
-      follows ``dt``.
+      follows ``dt``; ``info`` reports contacts at every physics step
+      (``foot_contact_substeps``, ``foot_force_substeps``).
 
     Args:
         gait: a gait name from :data:`quadlab.sim.gaits.GAITS` or a :class:`~quadlab.sim.gaits.GaitMap`.
@@ -199,6 +205,7 @@ class PlanarQuadrupedEnv(gym.Env):
 
         self._mapper = self.gait.mapper()
         self._touch = slice(0, len(FEET))  # the four touch sensors come first in sensordata
+        self._substep_forces = np.zeros((self.frame_skip, len(FEET)))
         self.init_qpos = self.data.qpos.copy()
         self.init_qvel = self.data.qvel.copy()
         self.action_space = spaces.Box(-1.0, 1.0, (self.gait.action_dim,), dtype=np.float32)
@@ -241,7 +248,14 @@ class PlanarQuadrupedEnv(gym.Env):
         x_before = qpos[0]
         q_before = qpos[3:].copy()
         t_before = data.time
-        mujoco.mj_step(model, data, nstep=self.frame_skip)
+        # One physics step at a time, to read the touch sensors at every one of them (a stride
+        # is only 5-8 control steps long). MuJoCo computes sensors in the forward pass at the
+        # start of a step, so row k is the contact at t_before + k x timestep, and the last
+        # row is what ``foot_contact`` reports. Same trajectory as ``nstep=frame_skip``.
+        forces = self._substep_forces
+        for k in range(self.frame_skip):
+            mujoco.mj_step(model, data)
+            forces[k] = data.sensordata[self._touch]
         self._steps += 1
 
         # MuJoCo resets the state (and its clock) itself when positions, velocities or
@@ -264,7 +278,7 @@ class PlanarQuadrupedEnv(gym.Env):
         reward_forward = -abs(velocity - self.target_speed)
         reward_ctrl = -self.energy_weight * energy_index
         torque = self.gear * u  # joint torque in N·m (motor force times gear)
-        touch = data.sensordata[self._touch]
+        touch = forces[-1]
         info = {
             "x_velocity": velocity,
             "x_position": float(x_after),
@@ -276,6 +290,8 @@ class PlanarQuadrupedEnv(gym.Env):
             "joint_power": torque * ((qpos[3:] - q_before) * self._inv_dt),
             "foot_contact": touch > 0.0,
             "foot_force": touch.copy(),
+            "foot_contact_substeps": forces > 0.0,
+            "foot_force_substeps": forces.copy(),
             "unstable": unstable,
         }
         if unstable:
