@@ -66,9 +66,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--damping-scale", type=float, default=1.0)
     p.add_argument("--gait-delay", type=int, default=None)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--steps", type=int, default=None, help="total environment steps (default 400000)")
+    p.add_argument(
+        "--steps", type=int, default=None, help="total environment steps (default 400000 for sac, 2000000 for ppo)"
+    )
     p.add_argument("--eval-every", type=int, default=None)
     p.add_argument("--eval-episodes", type=int, default=None)
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch threads (default 1: these small networks train fastest on one core, one run per core)",
+    )
     _add_quick(p)
     _add_results(p)
 
@@ -173,6 +181,7 @@ def _check_args(args) -> None:
             value = getattr(args, option[2:].replace("-", "_"))
             if value is not None:
                 integer(option, value)
+        integer("--threads", args.threads, minimum=1)
     if args.command == "evaluate":
         integer("--episodes", args.episodes)
     if args.command == "video":
@@ -254,6 +263,9 @@ def _dispatch(args) -> int:
             overrides["eval_every"] = min(cfg.eval_every, overrides["total_steps"])
         if overrides:
             cfg = RunConfig.from_dict({**cfg.to_dict(), **overrides})
+        import torch
+
+        torch.set_num_threads(args.threads)  # before torch does any work
         manifest = train_run(cfg, args.results, args.cache)
         print(json.dumps({"run_id": manifest["run_id"], "final_evaluation": manifest["final_evaluation"]}, indent=2))
         return 0
