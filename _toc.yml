@@ -13,4 +13,5 @@ chapters:
   - file: book/06_trot_vs_gallop
   - file: book/07_joint_springs
   - file: book/08_beyond_the_paper
+  - file: book/analysis_plan
   - file: book/bibliography
