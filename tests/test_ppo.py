@@ -233,3 +233,21 @@ def test_training_environments_pass_a_lean_info_and_learn_the_same():
         model.learn(2 * cfg.ppo_n_envs * cfg.ppo_n_steps)
         weights.append(torch.cat([p.detach().flatten() for p in model.policy.parameters()]))
     assert torch.equal(weights[0], weights[1])
+
+
+def test_the_fast_deterministic_action_is_sb3s_to_the_bit(ppo_run):
+    """``NormalizedPolicy`` computes the deterministic action without SB3's per-call overhead;
+    it must give exactly what ``policy.predict`` gives, one observation or a batch, in or
+    beyond the clipping range."""
+    _, folder, _ = ppo_run
+    policy = load_policy(folder)
+    rng = np.random.default_rng(0)
+    for scale in (0.1, 1.0, 10.0, 1000.0):
+        for shape in ((29,), (5, 29)):
+            obs = rng.normal(size=shape) * scale
+            fast, _ = policy.predict(obs, deterministic=True)
+            slow, _ = policy.policy.predict(policy.normalize(obs), deterministic=True)
+            assert fast.dtype == slow.dtype and fast.shape == slow.shape
+            np.testing.assert_array_equal(fast, slow)
+    stochastic, _ = policy.predict(rng.normal(size=29), deterministic=False)
+    assert stochastic.shape == (6,)

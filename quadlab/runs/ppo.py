@@ -74,8 +74,38 @@ class NormalizedPolicy:
         return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
-        action, _ = self.policy.predict(self.normalize(obs), deterministic=deterministic)
+        z = self.normalize(obs)
+        if deterministic and self._plain_gaussian():
+            return self._mean_action(z), None
+        action, _ = self.policy.predict(z, deterministic=deterministic)
         return action, None
+
+    def _plain_gaussian(self) -> bool:
+        from stable_baselines3.common.distributions import DiagGaussianDistribution
+        from stable_baselines3.common.policies import ActorCriticPolicy
+
+        p = self.policy
+        return (
+            isinstance(p, ActorCriticPolicy)
+            and isinstance(p.action_dist, DiagGaussianDistribution)
+            and not p.squash_output
+        )
+
+    def _mean_action(self, z: np.ndarray) -> np.ndarray:
+        """The deterministic action, computed as SB3's ``predict`` computes it, without its
+        per-call overhead (switching every module to eval mode, building the distribution):
+        an evaluation episode took 0.42 s, most of it there. Same kernels on the same shapes,
+        so the same bits; ``tests/test_ppo.py`` compares the two."""
+        import torch
+        from stable_baselines3.common.preprocessing import preprocess_obs
+
+        p = self.policy
+        with torch.no_grad():
+            x = torch.as_tensor(z).reshape((-1, *p.observation_space.shape))
+            features = p.pi_features_extractor(preprocess_obs(x, p.observation_space, p.normalize_images))
+            mean = p.action_net(p.mlp_extractor.forward_actor(features))
+        action = np.clip(mean.numpy().reshape((-1, *p.action_space.shape)), p.action_space.low, p.action_space.high)
+        return action.squeeze(axis=0) if z.ndim == 1 else action
 
 
 class TrainingInfo(gym.Wrapper):
