@@ -136,3 +136,17 @@ def test_physics_rate_contacts_match_stepping_one_physics_step_at_a_time():
         np.testing.assert_array_equal(info["foot_contact_substeps"][-1], info["foot_contact"])
         assert terminated is False
     assert info["foot_contact_substeps"].any(), "the feet touched the floor at some point"
+
+
+def test_turning_physics_rate_contacts_off_keeps_the_trajectory():
+    envs = [gym.make(quadlab.ENV_ID, gait="gallop", episode_steps=300).unwrapped for _ in range(2)]
+    envs[1].substep_contacts = False
+    obs = [env.reset(seed=5)[0] for env in envs]
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        action = rng.uniform(-1, 1, 6)
+        (o0, r0, *_, i0), (o1, r1, *_, i1) = (env.step(action) for env in envs)
+        np.testing.assert_array_equal(o0, o1)
+        assert r0 == r1
+        np.testing.assert_array_equal(i0["foot_contact"], i1["foot_contact"])
+    assert "foot_contact_substeps" in i0 and "foot_contact_substeps" not in i1

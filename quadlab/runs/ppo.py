@@ -114,9 +114,14 @@ class TrainingInfo(gym.Wrapper):
     SB3's ``DummyVecEnv`` deep-copies every environment's info dict at every step, and the
     environment's carries seven arrays of measurements that the learner never reads: the copy
     took 13 % of a PPO run's wall time (3.29k steps/s with it, 3.77k without, same weights
-    after 61k steps; measured with ``cProfile`` on the 2-core machine). Evaluations and
+    after 61k steps; measured with ``cProfile`` on the 2-core machine). It also turns off the
+    physics-rate contacts (``substep_contacts``), which cost another 7 %. Evaluations and
     rollouts use the full environment.
     """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        env.unwrapped.substep_contacts = False  # type: ignore[attr-defined]  # not read while training
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)

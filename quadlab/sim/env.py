@@ -99,7 +99,7 @@ class PlanarQuadrupedEnv(gym.Env):
     substeps            control step (row k at k x 0.01 s after its start; the last row is
                         ``foot_contact``)
     foot_force_         float[frame_skip, 4], the normal forces likewise (N)
-    substeps
+    substeps            (both absent when ``env.substep_contacts`` is set False)
     unstable            True when the step diverged (the episode then terminates)
     ==================  ==============================================================
 
@@ -206,6 +206,10 @@ class PlanarQuadrupedEnv(gym.Env):
         self._mapper = self.gait.mapper()
         self._touch = slice(0, len(FEET))  # the four touch sensors come first in sensordata
         self._substep_forces = np.zeros((self.frame_skip, len(FEET)))
+        #: Read the touch sensors at every physics step (``info["foot_contact_substeps"]``).
+        #: A learner that never reads them may set this False: one ``mj_step`` call per
+        #: control step instead of ``frame_skip`` is about 7 % faster, same trajectory.
+        self.substep_contacts = True
         self.init_qpos = self.data.qpos.copy()
         self.init_qvel = self.data.qvel.copy()
         self.action_space = spaces.Box(-1.0, 1.0, (self.gait.action_dim,), dtype=np.float32)
@@ -253,9 +257,13 @@ class PlanarQuadrupedEnv(gym.Env):
         # start of a step, so row k is the contact at t_before + k x timestep, and the last
         # row is what ``foot_contact`` reports. Same trajectory as ``nstep=frame_skip``.
         forces = self._substep_forces
-        for k in range(self.frame_skip):
-            mujoco.mj_step(model, data)
-            forces[k] = data.sensordata[self._touch]
+        if self.substep_contacts:
+            for k in range(self.frame_skip):
+                mujoco.mj_step(model, data)
+                forces[k] = data.sensordata[self._touch]
+        else:
+            mujoco.mj_step(model, data, nstep=self.frame_skip)
+            forces[-1] = data.sensordata[self._touch]
         self._steps += 1
 
         # MuJoCo resets the state (and its clock) itself when positions, velocities or
@@ -290,10 +298,11 @@ class PlanarQuadrupedEnv(gym.Env):
             "joint_power": torque * ((qpos[3:] - q_before) * self._inv_dt),
             "foot_contact": touch > 0.0,
             "foot_force": touch.copy(),
-            "foot_contact_substeps": forces > 0.0,
-            "foot_force_substeps": forces.copy(),
             "unstable": unstable,
         }
+        if self.substep_contacts:
+            info["foot_contact_substeps"] = forces > 0.0
+            info["foot_force_substeps"] = forces.copy()
         if unstable:
             self._diverged = True
         truncated = self._steps >= self.episode_steps
