@@ -141,7 +141,8 @@ def test_physics_rate_contacts_match_stepping_one_physics_step_at_a_time():
 def test_turning_physics_rate_contacts_off_keeps_the_trajectory():
     envs = [gym.make(quadlab.ENV_ID, gait="gallop", episode_steps=300).unwrapped for _ in range(2)]
     envs[1].substep_contacts = False
-    obs = [env.reset(seed=5)[0] for env in envs]
+    for env in envs:
+        env.reset(seed=5)
     rng = np.random.default_rng(1)
     for _ in range(300):
         action = rng.uniform(-1, 1, 6)
