@@ -206,6 +206,7 @@ class PlanarQuadrupedEnv(gym.Env):
         self._mapper = self.gait.mapper()
         self._touch = slice(0, len(FEET))  # the four touch sensors come first in sensordata
         self._substep_forces = np.zeros((self.frame_skip, len(FEET)))
+        self._touch_view = self.data.sensordata[self._touch]  # a view: follows every step
         #: Read the touch sensors at every physics step (``info["foot_contact_substeps"]``).
         #: A learner that never reads them may set this False: one ``mj_step`` call per
         #: control step instead of ``frame_skip`` is about 7 % faster, same trajectory.
@@ -256,14 +257,14 @@ class PlanarQuadrupedEnv(gym.Env):
         # is only 5-8 control steps long). MuJoCo computes sensors in the forward pass at the
         # start of a step, so row k is the contact at t_before + k x timestep, and the last
         # row is what ``foot_contact`` reports. Same trajectory as ``nstep=frame_skip``.
-        forces = self._substep_forces
+        forces, touch_now = self._substep_forces, self._touch_view
         if self.substep_contacts:
             for k in range(self.frame_skip):
                 mujoco.mj_step(model, data)
-                forces[k] = data.sensordata[self._touch]
+                forces[k] = touch_now
         else:
             mujoco.mj_step(model, data, nstep=self.frame_skip)
-            forces[-1] = data.sensordata[self._touch]
+            forces[-1] = touch_now
         self._steps += 1
 
         # MuJoCo resets the state (and its clock) itself when positions, velocities or
