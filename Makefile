@@ -3,6 +3,7 @@
 #   make test           the one test command (CI runs exactly this, through .ci/run)
 #   make lint           ruff (lint and format), mypy on the core layers, the import layers
 #   make book           full build of the book into _build/html (every page re-executed)
+#   make book-student   the same without the exercise solutions, into _build/student/html
 #   make browser-check  open every built chapter in headless Chromium and check it
 #   make clean          remove _build
 #
@@ -34,7 +35,7 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JB_FLAGS := -W -n --keep-going --all
 
-.PHONY: help env web-assets test lint unit-tests nbval book book-quick browser-check clean
+.PHONY: help env web-assets test lint unit-tests nbval book book-quick book-student browser-check clean
 
 help:
 	@echo "make test | lint | book | browser-check | clean   (see the Makefile header)"
@@ -95,6 +96,11 @@ book: $(STAMP) $(WEB_ASSETS)
 # Quick build (used by make test): every budget shrunk through QUADLAB_QUICK=1.
 book-quick: $(STAMP) $(WEB_ASSETS)
 	QUADLAB_QUICK=1 $(JB) build . $(JB_FLAGS)
+
+# Student edition: built from a copy of the sources with every solution block removed, so
+# neither the pages nor the notebooks they offer hold one (scripts/student_edition.py).
+book-student: $(STAMP) $(WEB_ASSETS)
+	QUADLAB_QUICK=$${QUADLAB_QUICK:-0} $(PY) scripts/student_edition.py
 
 browser-check: $(STAMP)
 	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \

@@ -63,9 +63,19 @@ html:
   home_page_in_navbar: true
   use_multitoc_numbering: true
 
+# Launch buttons (Binder, Colab) appear once the repository's address is set; publishing is
+#   python scripts/notebook_setup.py --url https://github.com/OWNER/NAME
+# which fills in the address here, the providers below and every notebook's set-up cell.
+repository:
+  url: ""
+  path_to_book: ""
+  branch: main
+
 launch_buttons:
   notebook_interface: jupyterlab
   binderhub_url: ""
+  colab_url: ""
+  jupyterhub_url: ""      # your own hub's address, if you have one
   thebe: false
 
 sphinx:
