@@ -170,12 +170,18 @@ def test_stride_length_nan_without_speed():
     assert math.isnan(s.froude)
 
 
-def test_reference_foot_is_the_one_with_most_touchdowns():
-    # LF lands every 10 steps, the others every 20: the period must come from LF.
+def test_stride_is_the_slower_pairs_and_unequal_rates_are_mixed_frequency():
+    # LF lands every 10 steps, the others every 20. The stride used to come from the foot with
+    # most touchdowns (LF), which made such records look like a 10-step gait; now it is the
+    # slower pair's (here the hind pair's, 20 steps), whose stride holds the whole pattern,
+    # and feet stepping at clearly different rates are "mixed-frequency".
     contacts = pattern({"LF": 1, "RF": 1, "LH": 1, "RH": 1}, duty=0.25, period=20, n_strides=4)
     contacts[:, 0] = pattern({f: 1 for f in FEET}, duty=0.5, period=10, n_strides=8)[:, 0]
     s = analyze_gait(contacts, DT)
-    assert s.stride_period == pytest.approx(10 * DT)
+    assert s.stride_period == pytest.approx(20 * DT)
+    assert s.fore_frequency == pytest.approx((2.0 + 1.0) / 2)  # LF 2 Hz, RF 1 Hz
+    assert s.hind_frequency == pytest.approx(1.0)
+    assert s.label == "mixed-frequency"
 
 
 def test_circular_mean_wraps_around():

@@ -1,4 +1,16 @@
-"""The gait of each run's final policy: labels per episode, duty factors, lags, stride rate."""
+"""The gait of each run's final policy: labels per episode, each run's modal label, duty
+factors, lags and their spread, stride rates per pair.
+
+Episodes are labelled by :func:`quadlab.measure.metrics.episode_record`, from the contacts at
+the physics rate (0.01 s) when the rollouts hold them and at the control rate (0.05 s)
+otherwise; the ``contact_rate`` columns say which. Rollouts recorded before the physics-rate
+contacts existed get them from the run folder's derived file (:mod:`quadlab.analysis.replay`)
+with :func:`load_rollouts_by_run`'s ``physics_contacts=True``.
+
+The unit of inference is the run, not the episode: a run's final episodes share one policy
+and differ only in their starting noise, so :func:`modal_labels` reduces them to one label
+per run.
+"""
 
 from __future__ import annotations
 
@@ -18,27 +30,60 @@ if TYPE_CHECKING:
 # --------------------------------------------------------------------------- gaits
 
 
-def load_rollouts_by_run(configs: Iterable[RunConfig], results_dir: str | Path) -> dict[str, list[Rollout]]:
+def load_rollouts_by_run(
+    configs: Iterable[RunConfig], results_dir: str | Path, physics_contacts: bool = False
+) -> dict[str, list[Rollout]]:
     """Final evaluation rollouts of every finished run (run id -> rollouts); unfinished runs
-    are skipped."""
+    are skipped.
+
+    With ``physics_contacts``, rollouts recorded without physics-rate contacts get them from
+    the run's derived ``physics_contacts.npz`` (checked against its checksums, see
+    :func:`quadlab.analysis.replay.load_physics_rollouts`); a run that has no such file keeps
+    its control-rate contacts, and the ``contact_rate`` columns of :func:`gait_table` and
+    :func:`gait_labels` show it.
+    """
     from quadlab.runs.results import load_final_rollouts
 
-    return {
-        cfg.run_id: load_final_rollouts(cfg, results_dir)
-        for cfg in configs
-        if (Path(results_dir) / cfg.run_id).exists()
-    }
+    found = [cfg for cfg in configs if (Path(results_dir) / cfg.run_id).exists()]
+    if not physics_contacts:
+        return {cfg.run_id: load_final_rollouts(cfg, results_dir) for cfg in found}
+    from quadlab.analysis.replay import load_physics_rollouts
+
+    return {cfg.run_id: load_physics_rollouts(Path(results_dir) / cfg.run_id, fallback=True) for cfg in found}
+
+
+def _modal(ordered: Sequence[str]) -> tuple[str, int, bool]:
+    """The most common of ``ordered`` (ties: the tied one that comes first), its count, and
+    whether another label was as common."""
+    counts = Counter(ordered)
+    top = max(counts.values())
+    tied = sum(1 for n in counts.values() if n == top) > 1
+    return next(lab for lab in ordered if counts[lab] == top), top, tied
+
+
+def _rates(rates: Iterable[str]) -> str:
+    """The contact rates used, each once, in the order met ("physics", "control", or both)."""
+    return ", ".join(dict.fromkeys(rates))
+
+
+def _finite_mean(records: Sequence[Mapping[str, Any]], name: str) -> float:
+    values = [rec[name] for rec in records if math.isfinite(rec[name])]
+    return float(np.mean(values)) if values else math.nan
 
 
 def gait_table(
     rollouts_by_run: Mapping[str, Sequence[Rollout]], configs: Iterable[RunConfig] | Mapping[str, RunConfig]
 ) -> pd.DataFrame:
     """Per run: ``run_id, condition, seed, n_episodes, labels`` (each final episode's gait label,
-    comma-separated), ``majority`` (the most common label; ties go to the first episode's),
-    ``majority_fraction``, mean duty factors ``duty_LF`` ... ``duty_RH``, circular-mean lags
-    ``lag_fore_lr, lag_hind_lr, lag_fore_hind, lag_diagonal`` and the mean ``stride_frequency``.
+    comma-separated), ``majority`` (the most common label; ties go to the first episode's, as
+    in :func:`modal_labels`), ``majority_fraction``, ``contact_rate`` (the rate its episodes
+    were labelled at), mean duty factors ``duty_LF`` ... ``duty_RH``, circular-mean lags
+    ``lag_fore_lr, lag_hind_lr, lag_fore_hind, lag_diagonal``, the mean of each lag's spread
+    across strides (``spread_fore_lr`` ...), the mean ``stride_frequency``,
+    ``fore_frequency``, ``hind_frequency`` and ``frequency_ratio`` (hind over fore), and
+    ``gallop_kind`` (the most common kind among its gallop episodes, "" if none galloped).
     Runs without a configuration in ``configs`` get their condition from the run id."""
-    from quadlab.measure.gait_analysis import LAG_PAIRS, circular_mean
+    from quadlab.measure.gait_analysis import LAG_PAIRS, LAG_SPREADS, circular_mean
     from quadlab.measure.metrics import episode_record
     from quadlab.sim.model import FEET
 
@@ -56,31 +101,61 @@ def gait_table(
             "labels": ", ".join(labels),
         }
         if labels:
-            counts = Counter(labels)
-            top = max(counts.values())
-            row["majority"] = next(lab for lab in labels if counts[lab] == top)
+            row["majority"], top, _ = _modal(labels)
             row["majority_fraction"] = top / len(labels)
         else:
             row["majority"], row["majority_fraction"] = "no episodes", math.nan
+        row["contact_rate"] = _rates(rec["contact_rate"] for rec in records)
+
         for foot in FEET:
-            row[f"duty_{foot}"] = float(np.mean([rec[f"duty_{foot}"] for rec in records])) if records else math.nan
+            row[f"duty_{foot}"] = _finite_mean(records, f"duty_{foot}")
         for lag in LAG_PAIRS:
-            values = [rec[lag] for rec in records if math.isfinite(rec[lag])]
-            row[lag] = circular_mean(values)
-        freqs = [rec["stride_frequency"] for rec in records if math.isfinite(rec["stride_frequency"])]
-        row["stride_frequency"] = float(np.mean(freqs)) if freqs else math.nan
+            row[lag] = circular_mean([rec[lag] for rec in records if math.isfinite(rec[lag])])
+        for spread in LAG_SPREADS.values():
+            row[spread] = _finite_mean(records, spread)
+        for name in ("stride_frequency", "fore_frequency", "hind_frequency", "frequency_ratio"):
+            row[name] = _finite_mean(records, name)
+        kinds = [rec["gallop_kind"] for rec in records if rec["gallop_kind"]]
+        row["gallop_kind"] = _modal(kinds)[0] if kinds else ""
         rows.append(row)
     return pd.DataFrame(rows)
 
 
 def gait_labels(rollouts: Mapping[str, Sequence[Rollout]]) -> pd.DataFrame:
     """One row per run and final evaluation episode: ``run_id, episode, label`` (the label of
-    :func:`quadlab.measure.metrics.episode_record`, i.e. of the whole episode)."""
+    :func:`quadlab.measure.metrics.episode_record`, i.e. of the whole episode), its
+    ``gallop_kind`` ("" unless a gallop) and the ``contact_rate`` it was labelled at."""
     from quadlab.measure.metrics import episode_record
 
-    rows = [
-        {"run_id": run_id, "episode": k, "label": episode_record(r)["label"]}
-        for run_id, rs in rollouts.items()
-        for k, r in enumerate(rs)
-    ]
-    return pd.DataFrame(rows, columns=["run_id", "episode", "label"])
+    rows = []
+    for run_id, rs in rollouts.items():
+        for k, r in enumerate(rs):
+            rec = episode_record(r)
+            rows.append([run_id, k, rec["label"], rec["gallop_kind"], rec["contact_rate"]])
+    return pd.DataFrame(rows, columns=["run_id", "episode", "label", "gallop_kind", "contact_rate"])
+
+
+def modal_labels(labels: pd.DataFrame) -> pd.DataFrame:
+    """Each run's modal gait label over its episodes, one row per run (sorted by run id):
+    ``run_id, label, n_episodes, fraction`` (of its episodes with that label), ``tied``
+    (another label was as common) and, when ``labels`` has the column, ``contact_rate``.
+
+    ``labels`` has rows ``run_id, episode, label`` (as :func:`gait_labels` gives). A tie goes
+    to the tied label of the earliest episode (the rule of :func:`gait_table`'s
+    ``majority``), so the answer depends only on the episodes, never on how a dictionary or a
+    sort orders labels; ``tied`` marks the runs where that rule decided.
+    """
+    missing = {"run_id", "episode", "label"} - set(labels.columns)
+    if missing:
+        raise ValueError(f"gait labels lack columns {sorted(missing)}; expected run_id, episode, label")
+    with_rate = "contact_rate" in labels.columns
+    columns = ["run_id", "label", "n_episodes", "fraction", "tied"] + (["contact_rate"] if with_rate else [])
+    rows = []
+    for run_id, g in labels.sort_values(["run_id", "episode"], kind="stable").groupby("run_id", sort=True):
+        ordered = [str(lab) for lab in g["label"]]
+        label, top, tied = _modal(ordered)
+        row = [run_id, label, len(ordered), top / len(ordered), tied]
+        if with_rate:
+            row.append(_rates(str(rate) for rate in g["contact_rate"]))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=columns)

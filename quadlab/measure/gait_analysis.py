@@ -1,16 +1,39 @@
 """Gait diagrams and gait classification from foot-contact records.
 
-Every function takes ``contacts``, a ``(T, 4)`` boolean array with one row per control step
-and columns in :data:`quadlab.sim.model.FEET` order (LF, RF, LH, RH), and ``dt``, the control
-step in seconds (0.05 in the environment).
+Every function takes ``contacts``, a ``(T, 4)`` boolean array with one row per sample and
+columns in :data:`quadlab.sim.model.FEET` order (LF, RF, LH, RH), and ``dt``, the time
+between rows in seconds: 0.05 for the environment's control steps (``Rollout.foot_contact``)
+or 0.01 for its physics steps (``Rollout.foot_contact_substeps``, flattened by
+:func:`rollout_contacts`). Prefer the physics rate: a stride of the learned gaits lasts only
+5-8 control steps, so one control-rate sample is 0.12-0.2 of a stride, coarser than the
+classifier's tolerance of 0.1.
 
-Phases are fractions of a stride in ``[0, 1)``. A lag "j after i" is the time from a
-touchdown of foot ``i`` to the next touchdown of foot ``j``, divided by the stride period.
-Lags are averaged on the circle, so 0.98 and 0.02 average to 0.0, not 0.5.
+Phases are fractions of a stride in ``[0, 1)``. A lag "j after i" is measured stride by
+stride: in each stride of foot ``i`` (from one of its touchdowns to the next) it is the time
+to the first touchdown of foot ``j`` in that stride divided by *that stride's* duration.
+The per-stride lags are averaged on the circle (so 0.98 and 0.02 average to 0.0, not 0.5),
+and their *spread* is the circular standard deviation ``sqrt(-2 ln R) / 2 pi`` in stride
+fractions, ``R`` the mean resultant length (Mardia & Jupp 2000, *Directional Statistics*,
+ch. 2): 0 when every stride has the same lag, about 0.04 for touchdowns jittered by
+0.01 s in a 0.35 s stride, infinite when the lags cancel out.
+
+Before anything is measured the record is cleaned of contact chatter (:func:`debounce`):
+a foot that leaves the floor for less than :data:`MIN_PHASE` (0.03 s) stays in stance, and a
+touch shorter than that is not a step. At 0.01 s the learned gaits show such one- or
+two-sample taps and bounces by the thousand; at the control rate nothing is that short and
+nothing changes.
+
+The labels follow the footfall definitions of Hildebrand (1965, "Symmetrical gaits of
+horses", *Science* 150; 1977, "Analysis of asymmetrical gaits", *J. Mammalogy* 58) and
+Alexander (1984, "The gaits of bipedal and quadrupedal animals", *Int. J. Robotics Research*
+3(2)): the phase of each foot of a pair relative to the other, and of the fore pair relative
+to the hind pair, name the gait (:func:`classify_gait`, :data:`GAIT_LABELS`).
 
 The model is planar: the left and right legs of a pair share one plane, so a trot (diagonal
 pairs in phase) and a pace (lateral pairs in phase) are dynamically the same motion, and
-:func:`classify_gait` calls both "trot-like".
+:func:`classify_gait` calls both "trot-like". For the same reason a transverse and a rotary
+gallop differ only in which hind leg is named left; both are labelled "gallop" and
+:func:`gallop_kind` (``GaitSummary.gallop_kind``) says which footfall order it was.
 """
 
 from __future__ import annotations
@@ -27,21 +50,32 @@ from quadlab.util.validate import finite_number
 if TYPE_CHECKING:  # matplotlib is imported only when a plot is drawn
     from matplotlib.axes import Axes
 
+    from quadlab.measure.rollout import Rollout
+
 #: Bar colours, matching the leg colours of the model (left legs orange, right legs blue).
 LEFT_COLOUR = "#ee8c33"
 RIGHT_COLOUR = "#3373d9"
 FOOT_COLOURS: dict[str, str] = {f: LEFT_COLOUR if f.startswith("L") else RIGHT_COLOUR for f in FEET}
 
-#: Every label :func:`classify_gait` and :func:`analyze_gait` can return.
+#: Every label :func:`classify_gait` and :func:`analyze_gait` can return. All but the last
+#: three name a gait by its lags (:func:`classify_gait`); "mixed-frequency" is a record whose
+#: feet step at clearly different rates (e.g. the hind pair twice per fore stride, see
+#: :data:`MIXED_FREQUENCY_RATIO`), so that no single stride holds one step of each foot;
+#: "unclassified" is anything else (lags that fit no gait, lags that scatter from stride to
+#: stride, too few strides); "standing" is all four feet down throughout.
 GAIT_LABELS: tuple[str, ...] = (
     "bound",
     "pronk",
     "half-bound",
     "gallop",
     "trot-like",
+    "mixed-frequency",
     "unclassified",
     "standing",
 )
+
+#: The two footfall orders of a gallop (:func:`gallop_kind`).
+GALLOP_KINDS: tuple[str, ...] = ("transverse", "rotary")
 
 #: The foot pairs (i, j) of the four lags: "j after i".
 LAG_PAIRS: dict[str, tuple[str, str]] = {
@@ -50,6 +84,34 @@ LAG_PAIRS: dict[str, tuple[str, str]] = {
     "lag_fore_hind": ("LH", "LF"),
     "lag_diagonal": ("LF", "RH"),
 }
+
+#: The :class:`GaitSummary` field holding each lag's spread across strides.
+LAG_SPREADS: dict[str, str] = {lag: "spread_" + lag.removeprefix("lag_") for lag in LAG_PAIRS}
+
+#: The two pairs whose stride frequencies :class:`GaitSummary` reports.
+FOOT_PAIRS: dict[str, tuple[str, str]] = {"fore": ("LF", "RF"), "hind": ("LH", "RH")}
+
+#: The rates :func:`rollout_contacts` reads contacts at.
+CONTACT_RATES: tuple[str, ...] = ("physics", "control")
+
+#: Shortest stance or swing (s) that counts (:func:`debounce`). Measured on the 63 final
+#: episodes of the 21 shipped SAC runs replayed at 0.01 s: touches of one or two samples are
+#: common (3,374) and of three to five rare (58), lift-offs of one sample common (3,118) and
+#: of two rare (14), while the gaits' stance phases last 0.06 s and more.
+MIN_PHASE = 0.03
+
+#: Largest spread (circular standard deviation of the per-stride lags, stride fractions) a
+#: lag may have for the record to get a gait's name. It equals the classifier's default
+#: tolerance: lags that scatter by more than the window in which a lag counts as "in phase"
+#: are not described by their mean. Measured: the shipped runs' lags scatter by 0.06 at most
+#: (physics rate), those of ideal gaits with 0.01 s of timing jitter in a 0.35-0.4 s stride
+#: by under 0.06, those of random contacts by 0.17 and more (tests/test_gait_classifier.py).
+MAX_LAG_SPREAD = 0.1
+
+#: Feet whose stride frequencies differ by this factor or more step at different rates: the
+#: record is "mixed-frequency". 1.25 is a 5:4 rhythm; one skipped or extra step in the 125
+#: strides of an episode changes a ratio by about 1 %.
+MIXED_FREQUENCY_RATIO = 1.25
 
 
 # --------------------------------------------------------------------------- validation
@@ -203,6 +265,126 @@ def _flight_starts(arr: np.ndarray) -> np.ndarray:
     return np.array([s for s, _ in _runs(airborne)], dtype=int)
 
 
+# --------------------------------------------------------------------------- physics rate
+
+
+def rollout_contacts(rollout: Rollout) -> tuple[np.ndarray, float, str]:
+    """A rollout's foot contacts at the finest rate it holds: ``(contacts, dt, rate)``.
+
+    With physics-rate records (``foot_contact_substeps``, shape ``(T, frame_skip, 4)``) the
+    contacts are those rows in time order, ``(T * frame_skip, 4)``, ``dt`` is the physics
+    step (``rollout.dt / frame_skip``) and ``rate`` is "physics"; otherwise they are the
+    control-rate ``foot_contact`` with ``rollout.dt`` and "control" (rollouts recorded before
+    quadlab 0.3; :mod:`quadlab.analysis.replay` recovers theirs). Row ``k`` of control step
+    ``t`` is the contact at ``(t + k / frame_skip) x dt``, so the flattened rows are evenly
+    spaced. A physics-rate record whose last row of each step is not ``foot_contact`` (the
+    environment's promise) is refused with ValueError.
+    """
+    control = _check_contacts(rollout.foot_contact)
+    dt = _check_positive("dt", rollout.dt)
+    sub = rollout.foot_contact_substeps
+    if sub is None:
+        return control, dt, "control"
+    sub = np.asarray(sub)
+    if sub.ndim != 3 or sub.shape[0] != control.shape[0] or sub.shape[1] < 1 or sub.shape[2] != len(FEET):
+        raise ValueError(
+            f"foot_contact_substeps must have shape (T, frame_skip, {len(FEET)}) with T = "
+            f"{control.shape[0]} control steps, got {sub.shape}"
+        )
+    flat = _check_contacts(sub.reshape(-1, len(FEET)))
+    if not np.array_equal(flat[sub.shape[1] - 1 :: sub.shape[1]], control):
+        raise ValueError(
+            "foot_contact_substeps disagrees with foot_contact: the last physics step of each "
+            "control step must be the control step's contact"
+        )
+    return flat, dt / sub.shape[1], "physics"
+
+
+def debounce(contacts: np.ndarray, dt: float, min_phase: float = MIN_PHASE) -> np.ndarray:
+    """The contacts without chatter: swing gaps, then stance bouts, shorter than ``min_phase``
+    seconds are removed.
+
+    First every lift-off shorter than ``min_phase`` is filled (the foot had no time to swing),
+    then every touch shorter than ``min_phase`` is dropped (it carried no step): a closing
+    followed by an opening, in image-processing terms (so a touch, a gap shorter than
+    ``min_phase`` and a touch are one stance of their combined length). Bouts that touch the
+    start or end of the record are kept whatever their length, since their true length is
+    unknown. With
+    ``min_phase <= dt`` nothing changes; ``min_phase=0`` turns the cleaning off.
+    """
+    arr = _check_contacts(contacts)
+    dt = _check_positive("dt", dt)
+    min_phase = finite_number("min_phase", min_phase, minimum=0)
+    # A bout of n samples lasts n * dt; the tolerance keeps 3 x 0.01 s from counting as short.
+    shortest = math.ceil(min_phase / dt - 1e-9)
+    if shortest <= 1:
+        return arr
+    out = arr.copy()
+    n = out.shape[0]
+    for k in range(out.shape[1]):
+        for value in (False, True):  # fill short gaps, then drop short touches
+            column = out[:, k] == value
+            for start, length in _runs(column):
+                if length < shortest and start > 0 and start + length < n:
+                    out[start : start + length, k] = not value
+    return out
+
+
+def circular_spread(phases: np.ndarray | list[float]) -> float:
+    """Circular standard deviation of phases, in fractions of a cycle: ``sqrt(-2 ln R) / 2 pi``.
+
+    ``R`` is the length of the mean of the phases as unit vectors (the mean resultant length;
+    Mardia & Jupp 2000, *Directional Statistics*, ch. 2). 0 for identical phases (or one
+    phase), close to the ordinary standard deviation for phases that scatter little, ``inf``
+    when they cancel out; NaN for no phases.
+    """
+    phases = np.asarray(phases, dtype=float)
+    if phases.size == 0:
+        return math.nan
+    r = float(abs(np.exp(2j * np.pi * phases).mean()))
+    if r < 1e-12:
+        return math.inf
+    if r >= 1.0:  # identical phases (r may round to just above 1)
+        return 0.0
+    return math.sqrt(-2.0 * math.log(r)) / (2 * math.pi)
+
+
+def stride_lags(td_i: np.ndarray, td_j: np.ndarray) -> np.ndarray:
+    """Per-stride lags of foot j after foot i, each as a fraction of its own stride.
+
+    ``td_i`` and ``td_j`` are sorted touchdown indices (:func:`touchdowns`). Stride ``n`` of
+    foot i runs from ``td_i[n]`` to ``td_i[n + 1]``; its lag is the time to foot j's first
+    touchdown in ``[td_i[n], td_i[n + 1])`` divided by that stride's duration, in ``[0, 1)``.
+    A stride in which foot j does not land gives no lag, so the result may be shorter than
+    ``len(td_i) - 1``.
+    """
+    td_i = np.asarray(td_i)
+    td_j = np.asarray(td_j)
+    if td_i.size < 2 or td_j.size == 0:
+        return np.zeros(0)
+    starts, ends = td_i[:-1], td_i[1:]
+    idx = np.searchsorted(td_j, starts, side="left")
+    landed = idx < td_j.size
+    first = td_j[np.minimum(idx, td_j.size - 1)]
+    landed &= first < ends
+    return ((first - starts) / (ends - starts))[landed].astype(float)
+
+
+def foot_frequency(td: np.ndarray, dt: float) -> float:
+    """Stride frequency (Hz) of one foot: strides per second between its first and last
+    touchdown, i.e. the inverse of its mean stride; NaN with fewer than two touchdowns."""
+    td = np.asarray(td)
+    dt = _check_positive("dt", dt)
+    if td.size < 2:
+        return math.nan
+    return float((td.size - 1) / ((td[-1] - td[0]) * dt))
+
+
+def _pair_frequency(freqs: dict[str, float], pair: tuple[str, str]) -> float:
+    values = [freqs[f] for f in pair if math.isfinite(freqs[f])]
+    return float(np.mean(values)) if values else math.nan
+
+
 # --------------------------------------------------------------------------- classification
 
 
@@ -222,8 +404,14 @@ def classify_gait(
     - both left-right pairs in antiphase (``d(lag, 0.5) <= tol``) and either the diagonal
       pair (LF, RH) in phase (trot) or the lateral pair (LH, LF) in phase (pace):
       "trot-like" -- in a planar model trot and pace are the same motion;
-    - both left-right pairs neither in phase nor in antiphase: "gallop";
+    - both left-right pairs neither in phase nor in antiphase: "gallop" (Hildebrand 1977's
+      asymmetrical gait; :func:`gallop_kind` tells transverse from rotary);
     - anything else, or any NaN lag: "unclassified".
+
+    These are the symmetrical (trot, pace: each pair's feet half a stride apart; Hildebrand
+    1965) and asymmetrical gaits (a pair's feet together or nearly so; Hildebrand 1977,
+    Alexander 1984) by their lags alone. Whether the lags hold stride after stride, and
+    whether all feet step at one rate, is :func:`analyze_gait`'s business.
     """
     tol = _check_tol(tol)
     lags = (lag_fore_lr, lag_hind_lr, lag_fore_hind, lag_diagonal)
@@ -250,6 +438,29 @@ def classify_gait(
     return "unclassified"
 
 
+def gallop_kind(lag_fore_lr: float, lag_hind_lr: float) -> str:
+    """ "transverse" or "rotary": the footfall order of a gallop, from its left-right lags.
+
+    In each pair the foot that lands second is the leading one (Hildebrand 1977). When the
+    same side leads in both pairs (e.g. LH, RH, LF, RF) the sequence crosses the body once,
+    a transverse gallop (horses); when opposite sides lead (LH, RH, RF, LF) it goes round
+    the body, a rotary gallop (cheetahs, dogs at speed). RF after LF (and RH after LH) less
+    than half a stride means the right foot leads. "" when a pair has no leading foot (a
+    lag of exactly 0 or 0.5, or NaN). In this planar model the two differ only in which hind
+    leg is called left, as trot and pace do (see the module docstring).
+    """
+    sides = []
+    for lag in (lag_fore_lr, lag_hind_lr):
+        lag = float(lag)
+        if not math.isfinite(lag):
+            return ""
+        s = math.sin(2 * math.pi * lag)
+        if abs(s) < 1e-12:
+            return ""
+        sides.append(s > 0)
+    return "transverse" if sides[0] == sides[1] else "rotary"
+
+
 # --------------------------------------------------------------------------- summary
 
 
@@ -259,7 +470,13 @@ class GaitSummary:
 
     Lags are "second foot after first foot" as fractions of a stride in [0, 1):
     ``lag_fore_lr`` RF after LF, ``lag_hind_lr`` RH after LH, ``lag_fore_hind`` LF after LH,
-    ``lag_diagonal`` RH after LF.
+    ``lag_diagonal`` RH after LF; each is the circular mean of the per-stride lags and its
+    ``spread_...`` (``spread_fore_lr`` and so on) their circular standard deviation in stride
+    fractions. ``fore_frequency`` and ``hind_frequency`` are the pairs' stride frequencies
+    (Hz, the mean of their two feet's), ``frequency_ratio`` hind over fore (2 when the hind
+    pair steps twice per fore stride). ``stride_period`` and ``stride_frequency`` are those
+    of the pair that steps less often, whose stride holds the whole pattern. ``gallop_kind``
+    is "transverse" or "rotary" for a gallop, else "".
     """
 
     duty_factor: dict[str, float] = field(default_factory=dict)
@@ -274,6 +491,14 @@ class GaitSummary:
     flight_phases_per_stride: float = math.nan
     froude: float = math.nan
     label: str = "unclassified"
+    spread_fore_lr: float = math.nan
+    spread_hind_lr: float = math.nan
+    spread_fore_hind: float = math.nan
+    spread_diagonal: float = math.nan
+    fore_frequency: float = math.nan  # Hz
+    hind_frequency: float = math.nan  # Hz
+    frequency_ratio: float = math.nan  # hind / fore
+    gallop_kind: str = ""
 
     def as_dict(self) -> dict[str, float | int | str]:
         """Flat dict (duty factors as duty_LF, ...) for one row of a pandas DataFrame."""
@@ -281,17 +506,15 @@ class GaitSummary:
         duty = row.pop("duty_factor")
         return {**{f"duty_{foot}": duty.get(foot, math.nan) for foot in FEET}, **row}
 
+    @property
+    def max_spread(self) -> float:
+        """The largest of the four spreads (NaN if none was measured)."""
+        spreads = [getattr(self, s) for s in LAG_SPREADS.values() if not math.isnan(getattr(self, s))]
+        return max(spreads) if spreads else math.nan
 
-def _mean_lag(td_i: np.ndarray, td_j: np.ndarray, steps_per_stride: float) -> float:
-    """Circular mean lag of foot j after foot i over the strides of foot i in the record."""
-    lags = []
-    # A stride of i runs from one of its touchdowns to the next, so its last touchdown
-    # starts a stride that leaves the record and is skipped.
-    for t_i in td_i[:-1]:
-        later = td_j[td_j >= t_i]
-        if later.size:
-            lags.append(((later[0] - t_i) / steps_per_stride) % 1.0)
-    return circular_mean(lags)
+
+def _too_spread(*spreads: float) -> bool:
+    return any(s > MAX_LAG_SPREAD for s in spreads if not math.isnan(s))
 
 
 def analyze_gait(
@@ -300,16 +523,32 @@ def analyze_gait(
     speed: float | None = None,
     hip_height: float | None = None,
     min_strides: int = 2,
+    min_phase: float = MIN_PHASE,
 ) -> GaitSummary:
     """Measure and classify the gait of a contact record.
 
-    The reference foot is the one with most touchdowns (ties: first in FEET order); a
-    stride is the span between two of its successive touchdowns, and the stride period is
-    the median span. ``speed`` is the mean forward speed (m/s), for stride length and,
-    with ``hip_height`` (m), the Froude number.
+    The record is first cleaned of bouts shorter than ``min_phase`` seconds
+    (:func:`debounce`); duty factors, touchdowns and flight phases are those of the cleaned
+    record. Each foot's stride frequency is its strides per second; each pair's is the mean
+    of its two feet's. The strides counted (``n_strides``) and the stride period (the median
+    of their durations) are those of the pair that steps less often, of its foot with more
+    touchdowns (ties: first in FEET order): when the hind pair steps twice per fore stride,
+    the stride is the fore pair's, which holds the whole pattern. Lags are measured stride by
+    stride (:func:`stride_lags`). ``speed`` is the mean forward speed (m/s), for stride length
+    and, with ``hip_height`` (m), the Froude number.
 
-    With fewer than ``min_strides`` strides the periodic measures are NaN and the label is
-    "unclassified", or "standing" when all four feet are in contact at every step.
+    The label, in this order:
+
+    1. fewer than ``min_strides`` strides: "standing" when all four feet are in contact at
+       every sample, else "unclassified", with the periodic measures NaN;
+    2. a left-right lag whose spread exceeds :data:`MAX_LAG_SPREAD`: "unclassified" (the feet
+       of a pair keep no rhythm with each other, as in noise);
+    3. feet whose stride frequencies differ by :data:`MIXED_FREQUENCY_RATIO` or more:
+       "mixed-frequency";
+    4. a fore-hind or diagonal lag whose spread exceeds :data:`MAX_LAG_SPREAD`: "unclassified";
+    5. otherwise :func:`classify_gait` of the four mean lags, and for a gallop its
+       :func:`gallop_kind`.
+
     Flight phases are counted when they begin inside the analysed strides.
     """
     arr = _check_contacts(contacts)
@@ -320,6 +559,7 @@ def analyze_gait(
         speed = finite_number("speed", speed)
     if hip_height is not None:
         hip_height = _check_positive("hip_height", hip_height)
+    arr = debounce(arr, dt, min_phase)
 
     summary = GaitSummary(duty_factor=duty_factors(arr))
     if speed is not None and hip_height is not None:
@@ -327,26 +567,45 @@ def analyze_gait(
         summary.froude = froude_number(speed, hip_height)
 
     tds = touchdowns(arr)
-    ref = int(np.argmax([len(td) for td in tds]))  # argmax takes the first on ties
-    td_ref = tds[ref]
+    index = {foot: k for k, foot in enumerate(FEET)}
+    freqs = {foot: foot_frequency(tds[index[foot]], dt) for foot in FEET}
+    pair_freq = {name: _pair_frequency(freqs, pair) for name, pair in FOOT_PAIRS.items()}
+    # The slower pair holds the whole pattern; a pair with no stride at all counts as slowest.
+    slower = min(FOOT_PAIRS, key=lambda name: -math.inf if math.isnan(pair_freq[name]) else pair_freq[name])
+    ref = max(FOOT_PAIRS[slower], key=lambda foot: len(tds[index[foot]]))  # max takes the first on ties
+    td_ref = tds[index[ref]]
     summary.n_strides = max(len(td_ref) - 1, 0)
     if summary.n_strides < min_strides:
         summary.label = "standing" if arr.all() else "unclassified"
         return summary
 
-    steps_per_stride = float(np.median(np.diff(td_ref)))
-    summary.stride_period = steps_per_stride * dt
+    summary.stride_period = float(np.median(np.diff(td_ref))) * dt
     summary.stride_frequency = 1.0 / summary.stride_period
     if speed is not None:
         summary.stride_length = speed * summary.stride_period
+    summary.fore_frequency, summary.hind_frequency = pair_freq["fore"], pair_freq["hind"]
+    summary.frequency_ratio = summary.hind_frequency / summary.fore_frequency
 
-    index = {foot: k for k, foot in enumerate(FEET)}
     for name, (i, j) in LAG_PAIRS.items():
-        setattr(summary, name, _mean_lag(tds[index[i]], tds[index[j]], steps_per_stride))
+        lags = stride_lags(tds[index[i]], tds[index[j]])
+        setattr(summary, name, circular_mean(lags))
+        setattr(summary, LAG_SPREADS[name], circular_spread(lags))
 
     flights = _flight_starts(arr)
     in_window = (flights >= td_ref[0]) & (flights < td_ref[-1])
     summary.flight_phases_per_stride = float(in_window.sum()) / summary.n_strides
 
-    summary.label = classify_gait(summary.lag_fore_lr, summary.lag_hind_lr, summary.lag_fore_hind, summary.lag_diagonal)
+    finite = [f for f in freqs.values() if math.isfinite(f)]
+    if _too_spread(summary.spread_fore_lr, summary.spread_hind_lr):
+        summary.label = "unclassified"
+    elif len(finite) > 1 and max(finite) >= MIXED_FREQUENCY_RATIO * min(finite):
+        summary.label = "mixed-frequency"
+    elif _too_spread(summary.spread_fore_hind, summary.spread_diagonal):
+        summary.label = "unclassified"
+    else:
+        summary.label = classify_gait(
+            summary.lag_fore_lr, summary.lag_hind_lr, summary.lag_fore_hind, summary.lag_diagonal
+        )
+        if summary.label == "gallop":
+            summary.gallop_kind = gallop_kind(summary.lag_fore_lr, summary.lag_hind_lr)
     return summary

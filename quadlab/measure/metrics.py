@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from quadlab.measure.gait_analysis import analyze_gait
+from quadlab.measure.gait_analysis import analyze_gait, rollout_contacts
 from quadlab.measure.rollout import Rollout, run_episode
 from quadlab.sim.constants import G
 from quadlab.util.validate import integer
@@ -100,11 +100,18 @@ def rollout_metrics(r: Rollout) -> dict[str, float]:
 
 
 def episode_record(r: Rollout) -> dict[str, Any]:
-    """Metrics plus gait analysis of one rollout, as one flat row."""
+    """Metrics plus gait analysis of one rollout, as one flat row.
+
+    The gait is analysed from the contacts at the physics rate (0.01 s) when the rollout
+    holds them, else at the control rate (:func:`~quadlab.measure.gait_analysis.rollout_contacts`);
+    ``contact_rate`` says which ("physics" or "control").
+    """
     row: dict[str, Any] = rollout_metrics(r)
     hip_height = float(np.mean(r.torso_height)) if r.steps else math.nan
-    gait = analyze_gait(r.foot_contact, r.dt, speed=row["mean_speed"], hip_height=hip_height)
+    contacts, contact_dt, rate = rollout_contacts(r)
+    gait = analyze_gait(contacts, contact_dt, speed=row["mean_speed"], hip_height=hip_height)
     row.update(gait.as_dict())
+    row["contact_rate"] = rate
     row["unstable"] = r.unstable
     return row
 
