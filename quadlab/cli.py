@@ -333,7 +333,10 @@ def _dispatch(args) -> int:
     if args.command == "figures":
         from quadlab.analysis.plots import experiment_figures
 
-        paths = experiment_figures(args.experiment, args.results, args.output, quick=True if args.quick else None)
+        # report: a figure's text summary (energy-speed: what could and could not be estimated)
+        paths = experiment_figures(
+            args.experiment, args.results, args.output, quick=True if args.quick else None, report=print
+        )
         for p in paths:
             print(p)
         return 0

@@ -9,6 +9,7 @@ module                        what it holds
 :mod:`.gait_runs`             the gait of each run's final policy
 :mod:`.tables`                compact tables for a book page
 :mod:`.plots`                 the paper's figures and the claims figure
+:mod:`.energy_speed`          cost against reached speed per gait: minimum, crossovers
 :mod:`.shipped`               the shipped results as the chapters load them
 ============================  =================================================================
 

@@ -9,6 +9,7 @@ function                    figure
 :func:`figure_4`            trot and gallop at speeds 3 and 5 (paper Fig. 4)
 :func:`figure_5`            min / default / max spring effect, gallop at speed 3 (paper Fig. 5)
 :func:`plot_claims`         each claim's effect with its 95 % CI
+(energy-speed)              :func:`quadlab.analysis.energy_speed.plot_energy_speed`
 :func:`experiment_figures`  all figures of an experiment, written as PNG files
 ==========================  ==================================================================
 
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -302,6 +303,7 @@ _EXPERIMENT_FIGURES: dict[str, tuple[str, ...]] = {
     "trot-gallop": ("figure_4",),
     "springs": ("figure_5",),
     "paper": ("figure_2", "figure_3", "figure_4", "figure_5", "claims"),
+    "energy-speed": ("energy_speed",),
 }
 _CURVE_FIGURES = {"figure_2": (figure_2, FIGURE_2), "figure_4": (figure_4, FIGURE_4), "figure_5": (figure_5, FIGURE_5)}
 
@@ -322,16 +324,24 @@ def _first_rollouts(configs, history: pd.DataFrame, conditions: Sequence[str], r
 
 
 def experiment_figures(
-    experiment: str, results_dir: str | Path, out_dir: str | Path, quick: bool | None = None
+    experiment: str,
+    results_dir: str | Path,
+    out_dir: str | Path,
+    quick: bool | None = None,
+    report: Callable[[str], object] | None = None,
 ) -> list[Path]:
     """Draw the figures of an experiment from its finished runs and write them as PNG files.
 
     "gait-spec": ``figure_2.png`` and ``figure_3.png``; "trot-gallop": ``figure_4.png``;
-    "springs": ``figure_5.png``; "paper": all four plus ``claims.png``; a user grid file:
-    ``learning_curves.png`` with all its conditions. ``quick`` picks the quick-mode runs
-    (default: quick mode's setting). Unfinished runs are skipped, and so is a figure none of
-    whose conditions has a finished run; raises ValueError if the experiment has no finished
-    run at all. Returns the paths written.
+    "springs": ``figure_5.png``; "paper": all four plus ``claims.png``; "energy-speed":
+    ``energy_speed.png`` (:func:`quadlab.analysis.energy_speed.plot_energy_speed`) with its
+    tables beside it as ``energy_speed_runs.csv``, ``energy_speed_cells.csv`` and
+    ``energy_speed_estimates.csv``; a user grid file: ``learning_curves.png`` with all its
+    conditions. ``quick`` picks the quick-mode runs (default: quick mode's setting).
+    Unfinished runs are skipped, and so is a figure none of whose conditions has a finished
+    run; raises ValueError if the experiment has no finished run at all. ``report`` is given
+    each line of a text summary where a figure has one (energy-speed: what was estimated and
+    what could not be). Returns the paths written.
     """
     from quadlab.runs.experiments import experiment_configs
     from quadlab.runs.results import load_history
@@ -363,6 +373,15 @@ def experiment_figures(
             rollouts = _first_rollouts(configs, history, list(FIGURE_2), results_dir)
             if rollouts:
                 write(figure_3(rollouts), name)
+        elif name == "energy_speed":
+            from quadlab.analysis import energy_speed
+
+            result = energy_speed.analyse_energy_speed(history, configs)
+            write(energy_speed.plot_energy_speed(result), name)
+            paths.extend(energy_speed.write_tables(result, out_dir, name))
+            if report is not None:
+                for line in result.summary():
+                    report(line)
         elif name == "claims":
             by_run = analysis.load_rollouts_by_run(configs, results_dir)
             write(plot_claims(analysis.claims_table(history, by_run)), name)

@@ -8,6 +8,7 @@ module                        what it holds
 :mod:`.metrics`               distance, tracking, energy index, work, cost of transport
 :mod:`.gait_analysis`         duty factors, phase lags, stride frequency, gait labels, diagrams
 :mod:`.render`                frames and small videos
+:mod:`.body`                  the standing hip height, the h of the Froude number
 ============================  =================================================================
 """
 

@@ -4,7 +4,8 @@ The paper's energy index (Eq. 3) is summed over a fixed-length episode, so a fas
 more in total even when it is cheaper per metre. :func:`plot_energy_vs_distance` draws
 energy against distance with lines of equal cost per metre; :func:`open_loop_energy` gives
 yardsticks that need no training (the hand-made rhythms at several amplitudes), and
-:func:`standing_hip_height` the leg length of the Froude number.
+:func:`standing_hip_height` the leg length of the Froude number (from
+:mod:`quadlab.measure.body`, where the energy-speed analysis reads it too).
 """
 
 from __future__ import annotations
@@ -12,26 +13,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-import mujoco
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from quadlab.measure.body import standing_hip_height
 from quadlab.sim.constants import G
 from quadlab.sim.model import build_model, total_mass
-
-
-def standing_hip_height(duration: float = 6.0, **model_kwargs) -> float:
-    """Mean height (m) of the four hip joints after the unpowered body has settled on its
-    springs (:func:`quadlab.studies.passive.drop_test`): the ``h`` of the Froude number."""
-    from quadlab.studies.passive import drop_test
-
-    model = build_model(**model_kwargs)
-    drop = drop_test(duration=duration, model=model)
-    data = mujoco.MjData(model)
-    data.qpos[:] = drop.final_qpos
-    mujoco.mj_forward(model, data)
-    return float(np.mean([data.joint(f"{s}{l}_thigh").xanchor[2] for s in "lr" for l in "hf"]))
 
 
 def open_loop_energy(
