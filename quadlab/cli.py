@@ -1,4 +1,4 @@
-"""The ``quadlab`` command line: train, sweep, status, evaluate, video, figures.
+"""The ``quadlab`` command line: train, sweep, status, claims, evaluate, video, figures.
 
 (The benchmarks are a separate command, ``python -m quadlab.bench``.)
 
@@ -96,6 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_quick(p)
     _add_results(p)
 
+    p = sub.add_parser("claims", help="the claims table of an experiment (book/analysis_plan.md)")
+    p.add_argument("experiment", help="paper, paper-ppo, gait-spec, trot-gallop, springs, or a grid file")
+    p.add_argument("--csv", action="store_true", help="every column as CSV with a header (default: aligned text)")
+    p.add_argument("--results", default="results", type=Path, help="results folder (default: results)")
+    _add_quick(p)
+
     p = sub.add_parser("evaluate", help="evaluate a finished run's policy")
     p.add_argument("run", type=Path, help="a run folder (results/<run_id>)")
     p.add_argument("--episodes", type=int, default=3)
@@ -171,6 +177,8 @@ def _check_args(args) -> None:
     """Refuse bad values and paths up front: a run must not train for hours only to fail
     writing its result, nor a video render before its name is found unusable."""
     _check_folder("--results", getattr(args, "results", None), must_exist=args.command in ("status", "figures"))
+    if args.command == "claims":
+        _check_folder("--results", args.results, must_exist=True)
     _check_folder("--cache", getattr(args, "cache", None))
     if args.command == "figures":
         _check_folder("-o", args.output)
@@ -304,6 +312,21 @@ def _dispatch(args) -> int:
         for problem in problems:
             print(f"corrupt: {problem}")
         print(_status_summary(table))
+        return 0
+    if args.command == "claims":
+        from quadlab.analysis.claims import claims_table
+        from quadlab.analysis.gait_runs import load_rollouts_by_run
+        from quadlab.analysis.shipped import load_experiment
+        from quadlab.analysis.tables import claims_text
+        from quadlab.util.quick import is_quick
+
+        found = load_experiment(args.experiment, args.results, quick=bool(args.quick or is_quick()))
+        if found.history.empty:
+            raise ValueError(f"{args.experiment}: none of its {found.n_total} runs is finished in {args.results}")
+        # the plan's gait labels: contacts at the physics rate (replayed for older runs)
+        rollouts = load_rollouts_by_run(found.finished, args.results, physics_contacts=True)
+        table = claims_table(found.history, rollouts)
+        print(table.to_csv(index=False, float_format="%.6g") if args.csv else claims_text(table), end="")
         return 0
     if args.command == "evaluate":
         import pandas as pd

@@ -13,7 +13,7 @@ from quadlab.measure.rollout import Rollout
 from quadlab.runs.config import RunConfig
 
 STEPS = np.arange(1000, 40_001, 1000)
-METRICS = ("distance", "energy_index", "energy_per_metre", "cost_of_transport")
+METRICS = ("distance", "energy_index", "energy_per_metre", "cost_of_transport", "positive_work")
 PAPER_CONDITIONS = (
     "none-v3-default",
     "gallop-v3-default",
@@ -254,22 +254,29 @@ def test_hierarchical_bootstrap_empty_group_gives_nan():
 
 
 def test_verdict_rules():
-    assert A.verdict(1, 2, +1, 3) == "confirmed"
-    assert A.verdict(-2, -1, +1, 3) == "contradicted"
-    assert A.verdict(-2, -1, -1, 3) == "confirmed"
-    assert A.verdict(-1, 1, +1, 3) == "not resolved with 3 seeds"
-    assert A.verdict(0.6, 0.9, +1, 3, null=0.5) == "confirmed"
-    assert A.verdict(0.4, 0.9, +1, 3, null=0.5) == "not resolved with 3 seeds"
-    assert A.verdict(1, 2, +1, 1) == "not resolved with 1 seed"  # one seed: no seed spread
-    assert A.verdict(math.nan, math.nan, +1, 0) == "no data"
+    assert A.verdict(2.0, 0.01, +1) == "supported"
+    assert A.verdict(-2.0, 0.01, +1) == "contradicted"
+    assert A.verdict(-2.0, 0.01, -1) == "supported"
+    assert A.verdict(2.0, 0.2, +1) == "not resolved"
+    assert A.verdict(0.9, 0.01, +1, null=0.5) == "supported"
+    assert A.verdict(0.1, 0.01, +1, null=0.5) == "contradicted"
+    assert A.verdict(2.0, math.nan, +1) == "not resolved"  # no test: fewer than 2 runs, or no spread
+    assert A.verdict(2.0, 0.04, +1, alpha=0.01) == "not resolved"
+    assert A.verdict(math.nan, math.nan, +1) == "no data"
+    with pytest.raises(ValueError, match="expected_sign must be"):
+        A.verdict(1.0, 0.01, 0)
 
 
-def test_verdict_waits_for_min_seeds():
-    assert A.MIN_SEEDS_FOR_VERDICT == 3  # the paper's design
-    assert A.verdict(1, 2, +1, 2) == "not resolved with 2 seeds"
-    assert A.verdict(-2, -1, +1, 2) == "not resolved with 2 seeds"
-    assert A.verdict(1, 2, +1, 2, min_seeds=2) == "confirmed"
-    assert A.verdict(1, 2, +1, 1, min_seeds=1) == "not resolved with 1 seed"  # never from one seed
+def test_one_run_per_group_is_not_resolved_without_a_test():
+    h = paper_history(+1)
+    claims = A.claims_table(h[h["seed"] == 0])
+    assert (claims["verdict"] == "not resolved").all(), claims[["comparison", "verdict"]]
+    assert claims[["p", "p_perm", "p_holm", "ci_lo", "ci_hi"]].isna().all().all()
+    assert claims["effect"].notna().all() and (claims[["n_a", "n_b"]] == 1).all().all()
+    two = A.claims_table(h[h["seed"] < 2])  # two runs a group: tested
+    assert two["p"].notna().all() and (two[["n_a", "n_b"]] == 2).all().all()
+    with pytest.raises(ValueError, match="alpha"):
+        A.claims_table(h, alpha=1.5)
 
 
 def paper_history(direction: int, seed_spread: float = 0.5, rng_seed: int = 0) -> pd.DataFrame:
@@ -298,64 +305,57 @@ def paper_history(direction: int, seed_spread: float = 0.5, rng_seed: int = 0) -
         "gallop-v3-max": 50 - 10 * d,
     }
 
-    def spec(c):
+    def spec(c):  # seeds differ a little in final value and (by 10 %) in how fast they get there
         return {
-            "distance": lambda t, s: (dist_final[c] + seed_spread * (s - 1)) * (1 - np.exp(-t / tau[c])),
+            "distance": lambda t, s: (
+                (dist_final[c] + seed_spread * (s - 1)) * (1 - np.exp(-t / (tau[c] * (1 + 0.1 * (s - 1)))))
+            ),
             **{m: constant(energy[c], seed_spread) for m in METRICS[1:]},
         }
 
     return make_history({c: spec(c) for c in PAPER_CONDITIONS}, noise=0.5, rng_seed=rng_seed)
 
 
-def test_clearly_true_claims_are_confirmed():
-    claims = A.claims_table(paper_history(+1), n_boot=2000)
+def test_clearly_true_claims_are_supported():
+    claims = A.claims_table(paper_history(+1))
     assert list(claims.columns[:3]) == ["claim", "experiment", "metric"]
-    assert {"comparison", "expected_sign", "effect", "ci_lo", "ci_hi", "n_runs_a", "n_runs_b", "verdict"} <= set(
+    assert {"comparison", "expected_sign", "effect", "ci_lo", "ci_hi", "p", "p_holm", "n_a", "n_b", "verdict"} <= set(
         claims.columns
     )
-    assert (claims["verdict"] == "confirmed").all(), claims[["comparison", "metric", "verdict"]]
-    assert (claims[["n_runs_a", "n_runs_b"]] == 3).all().all()
-    assert len(claims) == 4 + 2 + 6 + 3 + 3
+    assert (claims["verdict"] == "supported").all(), claims[["comparison", "metric", "verdict"]]
+    assert (claims[["n_a", "n_b"]] == 3).all().all()
+    assert len(claims) == 4 + 2 + 8 + 3 + 4  # the energies under four metrics (index_per_metre added)
+    assert (claims["p_holm"] >= claims["p"]).all()
     assert (np.sign(claims["effect"]) == claims["expected_sign"]).all()
     row = claims[(claims["comparison"] == "trot v3 - gallop v3") & (claims["metric"] == "distance")].iloc[0]
     assert row["effect"] == pytest.approx(10.0, abs=0.5) and row["ci_lo"] < 10 < row["ci_hi"]
 
 
 def test_clearly_false_claims_are_contradicted():
-    claims = A.claims_table(paper_history(-1), n_boot=2000)
+    claims = A.claims_table(paper_history(-1))
     assert (claims["verdict"] == "contradicted").all(), claims[["comparison", "metric", "verdict"]]
 
 
 def test_overlapping_conditions_are_not_resolved():
-    claims = A.claims_table(paper_history(0, seed_spread=20.0), n_boot=2000)
+    claims = A.claims_table(paper_history(0, seed_spread=20.0))
     final = claims[claims["statistic"].isin(["final", "auc"])]
-    assert (final["verdict"] == "not resolved with 3 seeds").all(), final[["comparison", "verdict"]]
-
-
-def test_claims_wait_for_min_seeds_per_group():
-    h = paper_history(+1)
-    two_seeds = h[h["seed"] < 2]
-    claims = A.claims_table(two_seeds, n_boot=500)
-    assert (claims["verdict"] == "not resolved with 2 seeds").all(), claims[["comparison", "verdict"]]
-    assert (A.claims_table(two_seeds, n_boot=500, min_seeds=2)["verdict"] == "confirmed").all()
-    with pytest.raises(ValueError, match="min_seeds"):
-        A.claims_table(h, n_boot=100, min_seeds=0)
+    assert (final["verdict"] == "not resolved").all(), final[["comparison", "verdict"]]
 
 
 def test_missing_conditions_give_no_data_rows():
     h = paper_history(+1)
     partial = h[h["condition"].isin(["none-v3-default", "gallop-v3-default", "trot-v3-default"])]
-    claims = A.claims_table(partial, n_boot=500)
-    assert len(claims) == 18  # every claim still has its row
+    claims = A.claims_table(partial)
+    assert len(claims) == 21  # every claim still has its row
     missing = claims[claims["experiment"] != "gait-spec"]
     present = claims[claims["experiment"] == "gait-spec"]
-    assert (present["verdict"] == "confirmed").all()
+    assert (present["verdict"] == "supported").all()
     trot_gallop_v3 = missing["comparison"].isin(["trot v3 - gallop v3", "gallop v3 - trot v3"])
-    assert trot_gallop_v3.sum() == 4  # distance and the three energies at v3
+    assert trot_gallop_v3.sum() == 5  # distance and the four energies at v3
     assert (missing.loc[~trot_gallop_v3, "verdict"] == "no data").all()
     assert missing.loc[~trot_gallop_v3, ["effect", "ci_lo", "ci_hi"]].isna().all().all()
-    assert (missing.loc[trot_gallop_v3, "verdict"] == "confirmed").all()  # both conditions present
-    assert (A.claims_table(h.iloc[0:0], n_boot=100)["verdict"] == "no data").all()
+    assert (missing.loc[trot_gallop_v3, "verdict"] == "supported").all()  # both conditions present
+    assert (A.claims_table(h.iloc[0:0])["verdict"] == "no data").all()
 
 
 # --------------------------------------------------------------------------- gaits
@@ -403,17 +403,21 @@ def test_gait_claims_from_rollouts():
     run_ids = h.drop_duplicates("run_id").set_index("run_id")["condition"]
     pattern = {"gallop-v3-default": BOUND, "trot-v3-default": TROT, "none-v3-default": ROTARY}
     good = {r: [fake_rollout(pattern[c])] * 3 for r, c in run_ids.items() if c in pattern}
-    claims = A.claims_table(h, good, n_boot=500)
-    gait = claims[claims["statistic"] == "fraction"]
-    assert len(gait) == 3 and (gait["null"] == 0.5).all()
-    assert (gait["effect"] == 1.0).all() and (gait["verdict"] == "confirmed").all()
-    # swap the patterns: gallop trots, trot bounds, none bounds cleanly -> all contradicted
+    claims = A.claims_table(h, good)
+    gait = claims[claims["statistic"] == "fraction of runs"]
+    assert len(gait) == 3 and (gait["null"] == 0.5).all() and (gait["test"] == "binomial").all()
+    assert (gait["effect"] == 1.0).all() and (gait["hits"] == 3).all() and (gait["n_a"] == 3).all()
+    # the gallop map's gait is by construction (not tested); 3 of 3 runs give p = 0.25: not resolved
+    assert gait["verdict"].tolist() == ["by construction", "not resolved", "not resolved"]
+    assert gait["p"].tolist() == pytest.approx([0.25] * 3) and math.isnan(gait["p_holm"].iloc[0])
+    # swap the patterns: gallop trots, trot bounds, none bounds cleanly -> no run has its gait
     swap = {"gallop-v3-default": TROT, "trot-v3-default": BOUND, "none-v3-default": BOUND}
     bad = {r: [fake_rollout(swap[c])] * 3 for r, c in run_ids.items() if c in swap}
-    gait = A.claims_table(h, bad, n_boot=500).query("statistic == 'fraction'")
-    assert (gait["effect"] == 0.0).all() and (gait["verdict"] == "contradicted").all()
+    gait = A.claims_table(h, bad).query("statistic == 'fraction of runs'")
+    assert (gait["effect"] == 0.0).all() and (gait["hits"] == 0).all()
+    assert gait["verdict"].tolist() == ["by construction", "not resolved", "not resolved"]
     # rollouts=None leaves the gait rows out
-    assert "fraction" not in set(A.claims_table(h, None, n_boot=200)["statistic"])
+    assert "fraction of runs" not in set(A.claims_table(h, None)["statistic"])
 
 
 def test_gait_table_majority_duty_factors_and_lags():

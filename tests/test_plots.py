@@ -105,11 +105,11 @@ def test_plot_claims_one_panel_per_kind_of_effect():
     run_ids = h.drop_duplicates("run_id").set_index("run_id")["condition"]
     pattern = {"gallop-v3-default": BOUND, "trot-v3-default": TROT, "none-v3-default": ROTARY}
     rollouts = {r: [fake_rollout(pattern[c])] for r, c in run_ids.items() if c in pattern}
-    claims = analysis.claims_table(h[h["condition"] != "gallop-v3-min"], rollouts, n_boot=300)
+    claims = analysis.claims_table(h[h["condition"] != "gallop-v3-min"], rollouts)
     fig = plots.plot_claims(claims)
     axes = fig.get_axes()
     kinds = claims[["statistic", "metric"]].drop_duplicates()
-    assert len(axes) == len(kinds) == 7
+    assert len(axes) == len(kinds) == 8
     assert sum(len(ax.get_yticklabels()) for ax in axes) == len(claims)
     n_bars = sum(len(ax.containers) for ax in axes)
     assert n_bars == claims["effect"].notna().sum() < len(claims)  # the min-spring rows say "no data"
@@ -204,8 +204,9 @@ def test_analysis_on_real_quick_results(quick_results):
     assert set(rollouts) == {c.run_id for c in configs}
     table = analysis.gait_table(rollouts, configs)
     assert len(table) == 3 and table["n_episodes"].eq(configs[0].eval_episodes).all()
-    claims = analysis.claims_table(h, rollouts, n_boot=200)
-    # one seed per condition: nothing can be resolved, and nothing is claimed
-    assert set(claims["verdict"]) <= {"no data", "not resolved with 1 seed"}
+    claims = analysis.claims_table(h, rollouts)
+    # one seed per condition: no test, so nothing is resolved (the gallop map's gait is by construction)
+    assert set(claims["verdict"]) <= {"no data", "not resolved", "by construction"}
+    assert claims["p_holm"].isna().all()
     conv = analysis.convergence(h)
     assert len(conv) == 3 and np.isfinite(conv["auc"]).all()

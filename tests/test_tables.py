@@ -54,14 +54,15 @@ def test_map_text_aligns_maps_side_by_side():
 def test_claims_view_is_compact_and_keeps_the_verdicts():
     from quadlab.analysis import claims_table
 
-    h = make_history({"gallop-v3-default": rising(100, 2000), "none-v3-default": rising(90, 8000)})
-    claims = claims_table(h, n_boot=200)
+    h = make_history({"gallop-v3-default": rising(100, 2000), "none-v3-default": rising(90, 8000)}, noise=1.0)
+    claims = claims_table(h)
     view = tables.claims_view(claims[claims["experiment"] == "gait-spec"])
-    assert list(view.columns) == ["comparison", "effect [95 % CI]", "runs", "verdict"]
+    assert list(view.columns) == ["comparison", "effect [95 % CI]", "runs", "p (Holm)", "verdict"]
     assert view.index[0] == "gallop specification speeds up learning (AUC)"
     assert view.iloc[0]["runs"] == "3 vs 3" and view.iloc[0]["effect [95 % CI]"].count("[") == 1
     trot = view.loc["trot specification speeds up learning (AUC)"]
     assert trot["effect [95 % CI]"] == "–" and trot["verdict"] == "no data" and trot["runs"] == "0 vs 3"
+    assert trot["p (Holm)"] == "–" and float(view.iloc[0]["p (Holm)"]) < 0.05
 
 
 def test_per_run_final_averages_the_last_evaluations_of_each_run():
@@ -113,14 +114,14 @@ def test_single_seed_has_no_sd():
 
 def test_describe_claims_and_verdict_counts():
     h = make_history({"gallop-v3-default": constant(100.0), "trot-v3-default": constant(90.0)}, noise=1.0)
-    claims = analysis.claims_table(h, n_boot=500)
+    claims = analysis.claims_table(h)
     lines = tables.describe_claims(claims)
     assert len(lines) == len(claims)
     trot_row = claims.index[(claims["claim"] == "trot runs slightly farther than gallop at speed 3")][0]
-    assert "contradicted" in lines[trot_row] and "95 % CI" in lines[trot_row]
+    assert "contradicted" in lines[trot_row] and "95 % CI" in lines[trot_row] and "Holm p" in lines[trot_row]
     assert any(line.endswith("(0 and 3 finished runs).") for line in lines)  # a missing condition
     counts = tables.verdict_counts(claims)
-    assert set(counts) == {"confirmed", "contradicted", "not resolved", "no data"}
+    assert list(counts) == ["supported", "contradicted", "not resolved", "by construction", "no data"]
     assert sum(counts.values()) == len(claims)
     assert counts["contradicted"] >= 1 and counts["no data"] >= 1
 

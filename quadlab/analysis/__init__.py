@@ -4,8 +4,8 @@
 module                        what it holds
 ============================  =================================================================
 :mod:`.curves`                per-run curves, bands, final values, convergence, late change
-:mod:`.statistics`            bootstrap intervals over runs (and episodes in runs), coverage
-:mod:`.claims`                the paper's claims: effect, interval and verdict per claim
+:mod:`.statistics`            Welch, permutation, Holm, Clopper-Pearson; bootstrap; coverage
+:mod:`.claims`                the paper's claims: effect, interval, tests and verdict per claim
 :mod:`.gait_runs`             the gait of each run's final policy
 :mod:`.tables`                compact tables for a book page
 :mod:`.plots`                 the paper's figures and the claims figure
@@ -18,13 +18,17 @@ are also available here, as ``quadlab.analysis.claims_table`` and so on.
 """
 
 from quadlab.analysis.claims import (
+    BY_CONSTRUCTION,
+    CLAIMS_COLUMNS,
     CLEAN_SYMMETRIC_GAITS,
-    CONFIRMED,
     CONTRADICTED,
     INTENDED_GAITS,
-    MIN_SEEDS_FOR_VERDICT,
     NO_DATA,
+    NOT_RESOLVED,
+    SUPPORTED,
+    VERDICTS,
     claims_table,
+    run_finals,
     verdict,
 )
 from quadlab.analysis.curves import (
@@ -40,25 +44,36 @@ from quadlab.analysis.curves import (
 )
 from quadlab.analysis.gait_runs import gait_labels, gait_table, load_rollouts_by_run
 from quadlab.analysis.statistics import (
+    binomial_test,
     bootstrap_ci,
     bootstrap_coverage,
     bootstrap_diff,
+    clopper_pearson,
     hierarchical_bootstrap,
     hierarchical_bootstrap_diff,
+    holm,
+    permutation_p,
+    welch_coverage,
+    welch_test,
 )
 
 __all__ = [
+    "BY_CONSTRUCTION",
+    "CLAIMS_COLUMNS",
     "CLEAN_SYMMETRIC_GAITS",
-    "CONFIRMED",
     "CONTRADICTED",
     "INTENDED_GAITS",
-    "MIN_SEEDS_FOR_VERDICT",
+    "NOT_RESOLVED",
     "NO_DATA",
     "SMOOTH_EVALUATIONS",
+    "SUPPORTED",
+    "VERDICTS",
+    "binomial_test",
     "bootstrap_ci",
     "bootstrap_coverage",
     "bootstrap_diff",
     "claims_table",
+    "clopper_pearson",
     "convergence",
     "convergence_summary",
     "final_values",
@@ -66,11 +81,16 @@ __all__ = [
     "gait_table",
     "hierarchical_bootstrap",
     "hierarchical_bootstrap_diff",
+    "holm",
     "late_change",
     "learning_curves",
     "load_rollouts_by_run",
     "per_run_curves",
+    "permutation_p",
+    "run_finals",
     "steps_to_fraction",
     "time_to_reach",
     "verdict",
+    "welch_coverage",
+    "welch_test",
 ]

@@ -47,19 +47,21 @@ METRIC_LABELS: dict[str, str] = {
     "positive_work": "positive joint work (J)",
     "abs_work": "absolute joint work (J)",
     "energy_per_metre": "positive work per metre (J/m)",
+    "index_per_metre": "energy index per metre (1/m)",
     "cost_of_transport": "cost of transport, W⁺/(m g d)",
     "mean_speed": "mean speed (m/s)",
 }
 #: matplotlib's default cycle, the colours of the paper's figures, in caption order.
 PAPER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
-VERDICT_COLOURS: dict[str, str] = {"confirmed": "tab:green", "contradicted": "tab:red"}
+#: Colours of the claims plot by verdict; "not resolved" (and "no data") is grey.
+VERDICT_COLOURS: dict[str, str] = {"supported": "tab:green", "contradicted": "tab:red", "by construction": "tab:blue"}
 UNRESOLVED_COLOUR = "0.45"
 #: Panel titles of the claims plot, by the claims table's ``statistic``.
 STATISTIC_TITLES: dict[str, str] = {
     "auc": "area under the learning curve / training length",
     "steps_to_fraction": "training steps to 90 % of the final value",
-    "fraction": "fraction of final episodes (null 0.5)",
-    "final": "final value (last evaluations)",
+    "fraction of runs": "fraction of runs with the intended modal gait (null 0.5)",
+    "final": "final value (last 10 evaluations; per metre: ratio of sums)",
 }
 
 FIGURE_2 = {"none-v3-default": "no specification", "trot-v3-default": "trot", "gallop-v3-default": "gallop"}
@@ -236,9 +238,11 @@ def figure_3(
 def plot_claims(claims: pd.DataFrame) -> Figure:
     """Each claim's effect with its 95 % CI as an error bar, one panel per kind of effect
     (statistic and metric have their own scale), the null value (0, or 0.5 for the gait
-    fractions) as a vertical line, and colours by verdict: green confirmed, red contradicted,
-    grey not resolved. Rows without data are named with "no data". The arrow after each
-    comparison shows the side the paper expects."""
+    fractions) as a vertical line, and colours by verdict: green supported, red contradicted,
+    blue by construction, grey not resolved. The intervals are the table's: Welch t intervals
+    of differences, Clopper-Pearson intervals of the gait fractions; the verdicts rest on the
+    Holm-adjusted p, not on whether an interval crosses the line. Rows without data are named
+    with "no data". The arrow after each comparison shows the side the paper expects."""
     if claims.empty:
         raise ValueError("the claims table is empty")
     keys = list(dict.fromkeys(zip(claims["statistic"], claims["metric"])))
@@ -255,8 +259,8 @@ def plot_claims(claims: pd.DataFrame) -> Figure:
         Line2D([], [], color=c, marker="o", ls="", label=v)
         for v, c in (*VERDICT_COLOURS.items(), ("not resolved", UNRESOLVED_COLOUR))
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize="small", frameon=False)
-    fig.suptitle("Claims of the paper: effect and 95 % bootstrap CI (arrow: expected side)", fontsize="medium")
+    fig.legend(handles=handles, loc="outside lower center", ncols=4, fontsize="small", frameon=False)
+    fig.suptitle("Claims of the paper: effect and 95 % CI (arrow: expected side)", fontsize="medium")
     return fig
 
 

@@ -10,6 +10,7 @@ function                           what it gives
 :func:`convergence_table`          steps to 90 %, AUC and final value per condition, with CIs
 :func:`claims_view`                rows of the claims table, compact enough for a page
 :func:`describe_claims`            one plain sentence per row of a claims table
+:func:`claims_text`                a claims table as aligned plain text (``quadlab claims``)
 :func:`verdict_counts`             how many claims rows have each verdict
 :func:`sac_settings_table`         the reference SAC settings, read from :class:`RunConfig`
 :func:`left_joint_table`           the joint table of the six left joints
@@ -68,12 +69,14 @@ def per_run_final(
     columns = ["run_id", "condition", "seed", *metrics]
     if history.empty:
         return pd.DataFrame(columns=columns)
-    out = None
+    out: pd.DataFrame | None = None
     for metric in metrics:
         fv = final_values(history, metric, window)
         grouped = fv.groupby(["run_id", "condition", "seed"], sort=True)["value"]
         values = grouped.agg(statistic).rename(metric)
         out = values.to_frame() if out is None else out.join(values, how="outer")
+    if out is None:  # no metrics asked for
+        return pd.DataFrame(columns=columns)
     return out.reset_index()[columns]
 
 
@@ -108,8 +111,12 @@ def final_table(
 
 
 def _with_ci(est: float, lo: float, hi: float, digits: int) -> str:
+    """ "est [lo, hi]"; a dash without an estimate, dashes for an interval there is not
+    (e.g. a claims row with one run in a group)."""
     if not math.isfinite(est):
         return "–"
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{est:,.{digits}f} [–, –]"
     return f"{est:,.{digits}f} [{lo:,.{digits}f}, {hi:,.{digits}f}]"
 
 
@@ -145,10 +152,24 @@ def convergence_table(
     return table
 
 
+def _runs_text(row: Any) -> str:
+    """ "a vs b" finished runs of a difference row; "k of n" runs of a gait row."""
+    n_a = row["n_a"]
+    if pd.isna(row.get("n_b", pd.NA)) and not pd.isna(row.get("hits", pd.NA)):
+        return f"{int(row['hits'])} of {int(n_a)}"
+    return f"{int(n_a)} vs {int(row['n_b'])}"
+
+
+def _p_text(p: Any) -> str:
+    return f"{p:.3g}" if isinstance(p, (int, float)) and math.isfinite(p) else "–"
+
+
 def claims_view(claims: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
     """Rows of :func:`quadlab.analysis.claims_table` made compact enough for a page: the
     claim as the index, then ``comparison``, ``effect [95 % CI]`` (a dash without data),
-    ``runs`` ("a vs b", finished runs on each side) and ``verdict``."""
+    ``runs`` ("a vs b", finished runs on each side; "k of n" runs with the intended gait for
+    the gait rows), ``p (Holm)`` (the Holm-adjusted p the verdict rests on; a dash for a row
+    without a test) and ``verdict``."""
     rows = []
     for _, r in claims.iterrows():
         rows.append(
@@ -156,11 +177,12 @@ def claims_view(claims: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
                 "claim": r["claim"],
                 "comparison": r["comparison"],
                 "effect [95 % CI]": _with_ci(r["effect"], r["ci_lo"], r["ci_hi"], digits),
-                "runs": f"{int(r['n_runs_a'])} vs {int(r['n_runs_b'])}",
+                "runs": _runs_text(r),
+                "p (Holm)": _p_text(r["p_holm"]),
                 "verdict": r["verdict"],
             }
         )
-    columns = ["claim", "comparison", "effect [95 % CI]", "runs", "verdict"]
+    columns = ["claim", "comparison", "effect [95 % CI]", "runs", "p (Holm)", "verdict"]
     return pd.DataFrame(rows, columns=columns).set_index("claim")
 
 
@@ -170,19 +192,27 @@ def _number(x: float) -> str:
 
 def describe_claims(claims: pd.DataFrame) -> list[str]:
     """One sentence per row of :func:`quadlab.analysis.claims_table`: the claim, the measure,
-    the verdict and the numbers behind it (or how many runs are still missing). Plain text
-    that is also safe to show as a Markdown list."""
+    the verdict and the numbers behind it (effect, 95 % interval, the test's p and the
+    Holm-adjusted p), or how many runs are still missing. Plain text that is also safe to
+    show as a Markdown list."""
     lines = []
     for _, row in claims.iterrows():
         head = f"{row['claim']} ({row['metric']}; {row['comparison']})"
-        runs = f"{int(row['n_runs_a'])} and {int(row['n_runs_b'])} finished runs"
+        if pd.isna(row["n_b"]):  # a gait row: runs of one condition
+            runs = f"{int(row['hits']) if not pd.isna(row['hits']) else 0} of {int(row['n_a'])} finished runs"
+        else:
+            runs = f"{int(row['n_a'])} and {int(row['n_b'])} finished runs"
         if row["verdict"] == "no data":
             lines.append(f"{head}: no data yet ({runs}).")
-        else:
-            lines.append(
-                f"{head}: {row['verdict']} ({runs}; effect {_number(row['effect'])}, "
-                f"95 % CI {_number(row['ci_lo'])} to {_number(row['ci_hi'])})."
-            )
+            continue
+        test = "binomial" if row.get("test") == "binomial" else "Welch"
+        tests = f"{test} p {_number(row['p'])}, Holm p {_number(row['p_holm'])}"
+        if row["verdict"] == "by construction":
+            tests = f"{test} p {_number(row['p'])}, not in the Holm family"
+        lines.append(
+            f"{head}: {row['verdict']} ({runs}; effect {_number(row['effect'])}, "
+            f"95 % CI {_number(row['ci_lo'])} to {_number(row['ci_hi'])}; {tests})."
+        )
     return lines
 
 
@@ -205,16 +235,60 @@ def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
     return lines
 
 
+#: Columns of :func:`claims_text`, the aligned text table ``quadlab claims`` prints.
+CLAIMS_TEXT_COLUMNS: tuple[str, ...] = (
+    "claim",
+    "metric",
+    "comparison",
+    "effect",
+    "ci_lo",
+    "ci_hi",
+    "p",
+    "p_perm",
+    "p_holm",
+    "n_a",
+    "n_b",
+    "verdict",
+)
+
+
+def claims_text(claims: pd.DataFrame, columns: Sequence[str] = CLAIMS_TEXT_COLUMNS, digits: int = 4) -> str:
+    """A claims table as aligned plain text, one line per row under a header: text columns
+    left-aligned, numbers right-aligned with ``digits`` significant digits, and a dash for
+    a missing number (no data, no test, or no second group). Ends with a newline."""
+    missing = [c for c in columns if c not in claims.columns]
+    if missing:
+        raise ValueError(f"claims table lacks columns {missing}; expected the output of quadlab.analysis.claims_table")
+
+    def cell(x: Any) -> str:
+        if isinstance(x, str):
+            return x
+        if x is None or pd.isna(x):
+            return "–"
+        if isinstance(x, (int, np.integer)):
+            return str(int(x))
+        return f"{float(x):.{digits}g}"
+
+    numeric = {c: pd.api.types.is_numeric_dtype(claims[c]) for c in columns}
+    cells = [[cell(x) for x in claims[c]] for c in columns]
+    widths = [max([len(c), *(len(v) for v in col)]) for c, col in zip(columns, cells)]
+
+    def line(values: Sequence[str]) -> str:
+        parts = [v.rjust(w) if numeric[c] else v.ljust(w) for c, v, w in zip(columns, values, widths)]
+        return "  ".join(parts).rstrip()
+
+    out = [line(list(columns))] + [line([col[i] for col in cells]) for i in range(len(claims))]
+    return "\n".join(out) + "\n"
+
+
 def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
-    """Number of claims rows that are ``confirmed``, ``contradicted``, ``not resolved`` (any
-    "not resolved with N seeds") and ``no data``."""
+    """Number of claims rows with each verdict of :data:`quadlab.analysis.VERDICTS`
+    ("supported", "contradicted", "not resolved", "by construction", "no data"), in that
+    order, zeros included."""
+    from quadlab.analysis.claims import VERDICTS
+
     v = claims["verdict"].astype(str)
-    return {
-        "confirmed": int((v == "confirmed").sum()),
-        "contradicted": int((v == "contradicted").sum()),
-        "not resolved": int(v.str.startswith("not resolved").sum()),
-        "no data": int((v == "no data").sum()),
-    }
+    return {name: int((v == name).sum()) for name in VERDICTS}
 
 
 # --------------------------------------------------------------------------- settings and the body
@@ -330,6 +404,8 @@ __all__ = [
     "convergence_table",
     "claims_view",
     "describe_claims",
+    "CLAIMS_TEXT_COLUMNS",
+    "claims_text",
     "verdict_counts",
     "SAC_SETTINGS",
     "format_setting",
