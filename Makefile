@@ -5,6 +5,8 @@
 #   make book           full build of the book into _build/html (every page re-executed)
 #   make book-student   the same without the exercise solutions, into _build/student/html
 #   make browser-check  open every built chapter in headless Chromium and check it
+#   make lab            open the chapters in JupyterLab, with this environment's kernel
+#   make grade          grade the assignments (book/assignments; see there)
 #   make clean          remove _build
 #
 # On a fresh machine only python3.11 (or python3) and make are needed: the first target
@@ -35,10 +37,10 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JB_FLAGS := -W -n --keep-going --all
 
-.PHONY: help env web-assets test lint unit-tests nbval book book-quick book-student browser-check clean
+.PHONY: help env web-assets lab test lint unit-tests grade grade-solutions nbval book book-quick book-student browser-check clean
 
 help:
-	@echo "make test | lint | book | browser-check | clean   (see the Makefile header)"
+	@echo "make test | lint | book | book-student | lab | grade | browser-check | clean   (see the Makefile header)"
 
 # ---------------------------------------------------------------- environment
 $(STAMP): requirements.txt pyproject.toml
@@ -67,13 +69,14 @@ web-assets: $(WEB_ASSETS)
 test: $(STAMP)
 	$(MAKE) lint
 	$(MAKE) unit-tests
+	$(MAKE) grade-solutions
 	$(MAKE) nbval
 	$(MAKE) book-quick
 	$(MAKE) browser-check
 
 # Style and structure: ruff's lint rules and formatter, mypy on the core layers (util, sim,
 # measure, runs), and the layer order of [tool.importlinter] (all configured in pyproject.toml).
-LINTED := quadlab tests scripts
+LINTED := quadlab tests scripts book/assignments/grade.py
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(LINTED)
 	$(VENV)/bin/ruff format --check $(LINTED)
@@ -87,6 +90,23 @@ unit-tests: $(STAMP)
 # is "# NBVAL_CHECK_OUTPUT".
 nbval: $(STAMP)
 	QUADLAB_QUICK=1 MUJOCO_GL=$(MUJOCO_GL) $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider book/*.ipynb
+
+# ---------------------------------------------------------------- JupyterLab
+# Quick mode unless QUADLAB_QUICK is set otherwise: every chapter runs in a minute or two.
+LAB_FLAGS ?=
+lab: $(STAMP)
+	cd book && QUADLAB_QUICK=$${QUADLAB_QUICK:-1} MUJOCO_GL=$(MUJOCO_GL) ../$(VENV)/bin/jupyter lab $(LAB_FLAGS) 01_introduction.ipynb
+
+# ---------------------------------------------------------------- assignments
+# make grade                 grade the templates, or students' copies: make grade NOTEBOOKS="a1.ipynb ..."
+#                            (prints "a1_energy: 3/8 checks pass" and why each failing check fails)
+# make grade-solutions       the instructor's solutions: every check must pass (part of make test)
+NOTEBOOKS ?=
+grade: $(STAMP)
+	MUJOCO_GL=$(MUJOCO_GL) $(PY) book/assignments/grade.py $(NOTEBOOKS)
+
+grade-solutions: $(STAMP)
+	MUJOCO_GL=$(MUJOCO_GL) $(PY) book/assignments/grade.py --solutions
 
 # ---------------------------------------------------------------- book
 # Full build: chapters read the shipped results and run the longer live demos.

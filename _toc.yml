@@ -14,4 +14,5 @@ chapters:
   - file: book/07_joint_springs
   - file: book/08_beyond_the_paper
   - file: book/analysis_plan
+  - file: book/teaching
   - file: book/bibliography

@@ -59,6 +59,7 @@ def write_cell(path: Path, url: str) -> bool:
     cell = {
         "cell_type": "code",
         "execution_count": None,
+        "id": "set-up",
         "metadata": {"tags": ["remove-cell"]},
         "outputs": [],
         "source": setup_source(url).splitlines(keepends=True),

@@ -41,7 +41,10 @@ def _book_sources() -> list[Path]:
     return sorted(
         p
         for p in BOOK.rglob("*")
-        if p.suffix in SOURCE_SUFFIXES and ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts
+        if p.suffix in SOURCE_SUFFIXES
+        and ".ipynb_checkpoints" not in p.parts
+        and "_build" not in p.parts
+        and "assignments" not in p.parts  # handed out and graded (make grade), not built as pages
     )
 
 

@@ -189,3 +189,33 @@ def test_learner_table_puts_learners_side_by_side():
     assert table.loc["ppo", "reach_min_hi"] == 3.0 and table.loc["ppo", "reach_min"] == 2.5
     assert table.loc["ppo", "distance"] == pytest.approx((140 + 125) / 2)
     assert table.loc["sac", "wall_min"] == 40.0
+
+
+def _claims(rows):
+    base = {"comparison": "a - b", "ci_lo": np.nan, "ci_hi": np.nan, "p_holm": np.nan, "n_a": 3, "n_b": 3}
+    return pd.DataFrame([{**base, **r} for r in rows])
+
+
+def test_learners_side_by_side_lines_up_claims_and_says_where_verdicts_differ():
+    sac = _claims(
+        [
+            {"claim": "x", "metric": "distance", "effect": 1.0, "verdict": "not resolved"},
+            {"claim": "y", "metric": "energy_index", "effect": -2.0, "verdict": "supported"},
+        ]
+    )
+    ppo = _claims(
+        [
+            {"claim": "y", "metric": "energy_index", "effect": -1.0, "verdict": "supported", "n_a": 10, "n_b": 10},
+            {"claim": "x", "metric": "distance", "effect": 3.0, "verdict": "supported", "n_a": 10, "n_b": 10},
+        ]
+    )
+    side = tables.learners_side_by_side({"SAC": sac, "PPO": ppo})
+    assert list(side.index) == [("x", "distance"), ("y", "energy_index")]  # the first table's order
+    assert side.loc[("x", "distance"), "SAC verdict"] == "not resolved"
+    assert side.loc[("x", "distance"), "PPO verdict"] == "supported"
+    assert side.loc[("x", "distance"), "PPO runs"] == "10 vs 10"
+    assert list(side["learners agree"]) == ["no", "yes"]
+    only_sac = tables.learners_side_by_side({"SAC": sac, "PPO": ppo.iloc[:1]})
+    assert only_sac.loc[("x", "distance"), "PPO verdict"] == "no data"
+    with pytest.raises(ValueError, match="at least one"):
+        tables.learners_side_by_side({})

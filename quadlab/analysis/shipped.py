@@ -164,6 +164,9 @@ def load_experiment(name: str, results_dir: str | Path | None = None, quick: boo
     full-length runs whatever the quick-mode switch says: quick-mode runs have other ids and
     are never mistaken for them. Any number of finished runs, zero included, is fine;
     a run folder that does not verify raises :class:`quadlab.runs.results.ResultMismatch`.
+    The rollouts carry foot contacts at the physics rate (0.01 s): recorded with the run, or
+    for runs recorded before those existed, from their checksummed replay
+    (:mod:`quadlab.analysis.replay`); a run with neither keeps its control-rate contacts.
     """
     from quadlab.analysis import load_rollouts_by_run
     from quadlab.runs.experiments import experiment_configs
@@ -172,7 +175,7 @@ def load_experiment(name: str, results_dir: str | Path | None = None, quick: boo
     root = Path(results_dir) if results_dir is not None else results_root()
     configs = experiment_configs(name, quick=quick)
     history = load_history(configs, root)
-    rollouts = load_rollouts_by_run(configs, root)
+    rollouts = load_rollouts_by_run(configs, root, physics_contacts=True)
     return ExperimentResults(name, configs, history, rollouts, root, quick)
 
 

@@ -291,6 +291,30 @@ def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
     return {name: int((v == name).sum()) for name in VERDICTS}
 
 
+def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -> pd.DataFrame:
+    """The same claims judged for several learners (name -> a :func:`claims_table` of its
+    runs), one row per claim and measure: for each learner ``<name> effect [95 % CI]``,
+    ``<name> runs``, ``<name> p (Holm)`` and ``<name> verdict``, then ``learners agree``:
+    "yes" when every learner has the same verdict, "no" otherwise. Each learner's table is
+    its own Holm family, so a learner with more seeds can resolve what another cannot; a
+    claim missing from one learner's table shows as "no data" there."""
+    if not claims:
+        raise ValueError("claims must name at least one learner's claims table")
+    keys = ["claim", "metric"]
+    frames = []
+    for name, table in claims.items():
+        view = claims_view(table, digits).reset_index()
+        view.insert(1, "metric", table["metric"].to_numpy())
+        view = view.drop(columns=["comparison"]).set_index(keys)
+        frames.append(view.add_prefix(f"{name} "))
+    order = list(dict.fromkeys(k for table in claims.values() for k in zip(table["claim"], table["metric"])))
+    side = pd.concat(frames, axis=1).reindex(pd.MultiIndex.from_tuples(order, names=keys))
+    verdicts = side[[f"{name} verdict" for name in claims]].fillna("no data")
+    side[[f"{name} verdict" for name in claims]] = verdicts
+    side["learners agree"] = np.where(verdicts.nunique(axis=1) == 1, "yes", "no")
+    return side
+
+
 # --------------------------------------------------------------------------- settings and the body
 
 
