@@ -37,7 +37,7 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JB_FLAGS := -W -n --keep-going --all
 
-.PHONY: help env web-assets lab test lint unit-tests grade grade-solutions nbval book book-quick book-student browser-check clean
+.PHONY: help env web-assets lab test lint unit-tests grade grade-solutions nbval book book-quick book-student browser-deps browser-check lab-check clean
 
 help:
 	@echo "make test | lint | book | book-student | lab | grade | browser-check | clean   (see the Makefile header)"
@@ -73,6 +73,7 @@ test: $(STAMP)
 	$(MAKE) nbval
 	$(MAKE) book-quick
 	$(MAKE) browser-check
+	$(MAKE) lab-check
 
 # Style and structure: ruff's lint rules and formatter, mypy on the core layers (util, sim,
 # measure, runs), and the layer order of [tool.importlinter] (all configured in pyproject.toml).
@@ -93,7 +94,7 @@ nbval: $(STAMP)
 
 # ---------------------------------------------------------------- JupyterLab
 # Quick mode unless QUADLAB_QUICK is set otherwise: every chapter runs in a minute or two.
-LAB_FLAGS ?=
+LAB_FLAGS ?= $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 lab: $(STAMP)
 	cd book && QUADLAB_QUICK=$${QUADLAB_QUICK:-1} MUJOCO_GL=$(MUJOCO_GL) ../$(VENV)/bin/jupyter lab $(LAB_FLAGS) 01_introduction.ipynb
 
@@ -122,13 +123,23 @@ book-quick: $(STAMP) $(WEB_ASSETS)
 book-student: $(STAMP) $(WEB_ASSETS)
 	QUADLAB_QUICK=$${QUADLAB_QUICK:-0} $(PY) scripts/student_edition.py
 
-browser-check: $(STAMP)
+browser-deps:
 	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
 	  echo "installing Debian chromium and chromium-driver"; \
 	  $(SUDO) apt-get update; \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends chromium chromium-driver; \
 	fi
+
+browser-check: $(STAMP) browser-deps
 	$(PY) scripts/browser_check.py $(HTML_DIR)
+
+# JupyterLab in a real browser: chapter 2 runs, its slider moves the plot, no error output;
+# and a notebook made to fail (tests/data/lab_broken.ipynb) must fail the check (exit 1).
+lab-check: $(STAMP) browser-deps
+	$(PY) scripts/lab_check.py book/02_quadruped.ipynb
+	@rc=0; $(PY) scripts/lab_check.py tests/data/lab_broken.ipynb > /dev/null || rc=$$?; \
+	  if [ $$rc -ne 1 ]; then echo "lab check: the broken notebook gave exit $$rc, expected 1" >&2; exit 1; fi; \
+	  echo "lab check: the broken notebook fails it, as it must"
 
 clean:
 	rm -rf $(BUILD_DIR)
