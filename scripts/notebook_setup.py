@@ -34,7 +34,8 @@ if importlib.util.find_spec("quadlab") is None:
             "quadlab is not installed. In the repository run `make env` (or `make lab`); "
             "elsewhere set INSTALL = True in this cell (and REPOSITORY, if it is empty) and run it again."
         )
-    subprocess.check_call([sys.executable, "-m", "pip", "install", "--quiet", f"quadlab[notebooks] @ git+{{REPOSITORY}}"])"""
+    package = f"quadlab[notebooks] @ git+{{REPOSITORY}}"
+    subprocess.check_call([sys.executable, "-m", "pip", "install", "--quiet", package])"""
 
 
 def notebooks() -> list[Path]:
