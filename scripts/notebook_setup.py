@@ -27,7 +27,8 @@ INSTALL = False
 REPOSITORY = "{url}"
 import importlib.util, os, subprocess, sys
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must be set before mujoco loads
+if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must be set before mujoco loads
 if importlib.util.find_spec("quadlab") is None:
     if not (INSTALL and REPOSITORY):
         raise SystemExit(
