@@ -19,11 +19,11 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats
+from test_analysis import fake_rollout
 
 from quadlab import analysis as A
 from quadlab.analysis import statistics as S
 from quadlab.cli import main
-from quadlab.measure.rollout import Rollout
 from quadlab.sim.constants import G
 
 # --------------------------------------------------------------------------- Welch
@@ -241,29 +241,9 @@ TROT = cyclic_contacts({"LF": (0, 5), "RF": (5, 5), "LH": (5, 5), "RH": (0, 5)})
 ROTARY = cyclic_contacts({"LF": (0, 4), "RF": (2, 4), "LH": (5, 4), "RH": (7, 4)})
 
 
-def synthetic_rollout(contacts: np.ndarray) -> Rollout:
-    n = len(contacts)
-    return Rollout(
-        velocity=np.full(n, 2.0),
-        x_position=np.arange(n) * 0.1,
-        torso_height=np.full(n, 0.5),
-        ctrl=np.zeros((n, 12)),
-        torque=np.zeros((n, 12)),
-        joint_power=np.ones((n, 12)),
-        foot_contact=contacts,
-        foot_force=contacts * 100.0,
-        reward=np.zeros(n),
-        dt=0.05,
-        target_speed=3.0,
-        energy_weight=0.1,
-        mass=52.04,
-        gear=np.ones(12),
-    )
-
-
 def rollouts_for(history: pd.DataFrame, patterns: dict[str, np.ndarray], episodes: int = 3) -> dict:
     runs = history.drop_duplicates("run_id").set_index("run_id")["condition"]
-    return {r: [synthetic_rollout(patterns[c])] * episodes for r, c in runs.items() if c in patterns}
+    return {r: [fake_rollout(patterns[c])] * episodes for r, c in runs.items() if c in patterns}
 
 
 def row(claims: pd.DataFrame, metric: str, comparison: str) -> pd.Series:
@@ -380,7 +360,7 @@ def test_a_run_gait_is_its_modal_label_with_ties_to_the_earliest_episode():
         run_ids[1]: [BOUND, TROT, TROT, BOUND],  # 2 against 2, episode 0 bounds: a bound
         run_ids[2]: [BOUND, TROT, TROT, TROT],  # 3 of 4 trot-like
     }
-    rollouts = {r: [synthetic_rollout(c) for c in contacts] for r, contacts in episodes.items()}
+    rollouts = {r: [fake_rollout(c) for c in contacts] for r, contacts in episodes.items()}
     claims = A.claims_table(h, rollouts).set_index("claim")
     trot = claims.loc["trot specification gives a trot-like gait"]
     assert (trot["hits"], trot["n_a"]) == (2, 3) and trot["effect"] == pytest.approx(2 / 3)

@@ -55,6 +55,19 @@ from quadlab.util.io import atomic_write_json
 POLICY_FILES = ("policy.pt", "normalization.npz", "vecnormalize.pkl")
 
 
+def _plain_gaussian(policy: Any) -> bool:
+    """Whether ``policy``'s deterministic action is its Gaussian's mean, unsquashed (what
+    :meth:`NormalizedPolicy._mean_action` computes)."""
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    return (
+        isinstance(policy, ActorCriticPolicy)
+        and isinstance(policy.action_dist, DiagGaussianDistribution)
+        and not policy.squash_output
+    )
+
+
 class NormalizedPolicy:
     """A policy network with the observation normalisation it was trained with.
 
@@ -68,6 +81,7 @@ class NormalizedPolicy:
         self.var = np.asarray(var, dtype=np.float64)
         self.clip_obs = float(clip_obs)
         self.epsilon = float(epsilon)
+        self._fast_deterministic = _plain_gaussian(policy)  # decided once, not at every step
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         z = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
@@ -75,21 +89,10 @@ class NormalizedPolicy:
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
         z = self.normalize(obs)
-        if deterministic and self._plain_gaussian():
+        if deterministic and self._fast_deterministic:
             return self._mean_action(z), None
         action, _ = self.policy.predict(z, deterministic=deterministic)
         return action, None
-
-    def _plain_gaussian(self) -> bool:
-        from stable_baselines3.common.distributions import DiagGaussianDistribution
-        from stable_baselines3.common.policies import ActorCriticPolicy
-
-        p = self.policy
-        return (
-            isinstance(p, ActorCriticPolicy)
-            and isinstance(p.action_dist, DiagGaussianDistribution)
-            and not p.squash_output
-        )
 
     def _mean_action(self, z: np.ndarray) -> np.ndarray:
         """The deterministic action, computed as SB3's ``predict`` computes it, without its
