@@ -24,7 +24,9 @@ import sys
 import tempfile
 import time
 import urllib.request
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from browser_check import CHROMEDRIVER, CHROMIUM, make_driver  # noqa: E402  (one browser set-up)
@@ -35,10 +37,8 @@ RUN_TIMEOUT_S = 600
 WIDGET_TIMEOUT_S = 60
 
 # JavaScript run in the page; window.jupyterapp exists because of expose_app_in_browser.
-_NOTEBOOK = "const nb = window.jupyterapp && window.jupyterapp.shell.currentWidget;"
-_STATE_JS = (
-    _NOTEBOOK
-    + """
+_STATE_JS = """
+const nb = window.jupyterapp && window.jupyterapp.shell.currentWidget;
 if (!nb || !nb.content || !nb.context || !nb.context.sessionContext.session) { return null; }
 const kernel = nb.context.sessionContext.session.kernel;
 const cells = [];
@@ -54,7 +54,6 @@ return {status: kernel ? kernel.status : 'none', cells: cells,
               Array.from(document.querySelectorAll('.jp-InputArea-prompt'))
                    .some(p => p.textContent.includes('*'))};
 """
-)
 
 
 def _free_port() -> int:
@@ -77,14 +76,31 @@ def _wait_for_server(url: str, proc: subprocess.Popen) -> None:
     raise RuntimeError(f"JupyterLab did not answer at {url} within {START_TIMEOUT_S} s")
 
 
-def _wait(driver, js: str, timeout: float, what: str):
+def _wait(probe: Callable[[], Any], timeout: float, what: str) -> Any:
+    """Call ``probe`` once a second until it returns something truthy; return that."""
     deadline = time.time() + timeout
     while time.time() < deadline:
-        value = driver.execute_script(js)
+        value = probe()
         if value:
             return value
         time.sleep(1)
     raise TimeoutError(f"{what} within {timeout:.0f} s")
+
+
+def _state(driver) -> dict | None:
+    """The open notebook's kernel status and its code cells' counts and errors (None while
+    no notebook with a kernel session is open)."""
+    return driver.execute_script(_STATE_JS)
+
+
+def _finished(state: dict | None) -> dict | None:
+    """``state`` once a run-all has ended: the kernel idle, no cell queued or running, and
+    every code cell run or one stopped with an error (run-all stops there)."""
+    if state is None or state["status"] != "idle" or state["busy"]:
+        return None
+    cells = state["cells"]
+    done = all(c["count"] is not None for c in cells) or any(c["errors"] for c in cells)
+    return state if done else None
 
 
 # The rendered content of the first widget output area ("" while it is empty or absent).
@@ -133,31 +149,22 @@ def check(notebook: Path) -> list[str]:
             print(f"JupyterLab answers on {base}")
             driver = make_driver(Path(tmp) / "profile")
             driver.get(f"{base}/lab/tree/{notebook.name}?token={token}")
-            _wait(driver, _STATE_JS + "", START_TIMEOUT_S, f"{notebook.name} did not open with a kernel")
+            _wait(lambda: _state(driver), START_TIMEOUT_S, f"{notebook.name} did not open with a kernel")
             _wait(
-                driver,
-                _NOTEBOOK + "return nb.context.sessionContext.session.kernel.status === 'idle';",
+                lambda: (_state(driver) or {}).get("status") == "idle",
                 START_TIMEOUT_S,
                 "the kernel did not become idle",
             )
             driver.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells');")
             start = time.time()
-            state = _wait(
-                driver,
-                _STATE_JS.replace("return {status", "const s = {status")
-                + "; if (s.status === 'idle' && !s.busy && (s.cells.every(c => c.count !== null)"
-                " || s.cells.some(c => c.errors.length))) { return s; } return null;"
-                "",
-                RUN_TIMEOUT_S,
-                f"{notebook.name} did not finish running",
-            )
+            state = _wait(lambda: _finished(_state(driver)), RUN_TIMEOUT_S, f"{notebook.name} did not finish running")
             before_state = state
             failures = [f"cell {i} ended with {e}" for i, c in enumerate(state["cells"]) for e in c["errors"]]
             print(f"ran {len(state['cells'])} code cells in {time.time() - start:.0f} s: {len(failures)} errors")
             handles = driver.find_elements(By.CSS_SELECTOR, ".widget-slider .noUi-handle, .widget-slider input")
             if not handles:
                 return [*failures, "no ipywidgets slider on the page"]
-            _wait(driver, f"return ({_OUTPUT_JS}).length > 0;", WIDGET_TIMEOUT_S, "the widget showed no output")
+            _wait(lambda: _widget_output_digest(driver), WIDGET_TIMEOUT_S, "the widget showed no output")
             before = _widget_output_digest(driver)
             handle = handles[0]
             driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", handle)
@@ -171,7 +178,7 @@ def check(notebook: Path) -> list[str]:
             print(f"moved the first slider: its output {'changed' if changed else 'did NOT change'}")
             if not changed:
                 failures.append("the widget's output did not change when the slider moved")
-            state = driver.execute_script(_STATE_JS)
+            state = _state(driver)
             before_errors = {(i, e) for i, c in enumerate(before_state["cells"]) for e in c["errors"]}
             failures += [
                 f"after the slider, cell {i} shows {e}"
