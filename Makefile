@@ -111,17 +111,18 @@ grade-solutions: $(STAMP)
 
 # ---------------------------------------------------------------- book
 # Full build: chapters read the shipped results and run the longer live demos.
+# QUADLAB_BOOK_BUILD=1 makes the prose guards (quadlab.util.prose) fail the build.
 book: $(STAMP) $(WEB_ASSETS)
-	QUADLAB_QUICK=0 $(JB) build . $(JB_FLAGS)
+	QUADLAB_BOOK_BUILD=1 QUADLAB_QUICK=0 $(JB) build . $(JB_FLAGS)
 
 # Quick build (used by make test): every budget shrunk through QUADLAB_QUICK=1.
 book-quick: $(STAMP) $(WEB_ASSETS)
-	QUADLAB_QUICK=1 $(JB) build . $(JB_FLAGS)
+	QUADLAB_BOOK_BUILD=1 QUADLAB_QUICK=1 $(JB) build . $(JB_FLAGS)
 
 # Student edition: built from a copy of the sources with every solution block removed, so
 # neither the pages nor the notebooks they offer hold one (scripts/student_edition.py).
 book-student: $(STAMP) $(WEB_ASSETS)
-	QUADLAB_QUICK=$${QUADLAB_QUICK:-0} $(PY) scripts/student_edition.py
+	QUADLAB_BOOK_BUILD=1 QUADLAB_QUICK=$${QUADLAB_QUICK:-0} $(PY) scripts/student_edition.py
 
 browser-deps:
 	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \

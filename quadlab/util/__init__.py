@@ -1,2 +1,3 @@
 """Small helpers every layer uses: argument checks with one wording (:mod:`.validate`),
-crash-safe writes (:mod:`.io`) and the quick-mode switch (:mod:`.quick`)."""
+crash-safe writes (:mod:`.io`), the quick-mode switch (:mod:`.quick`) and the guards that
+keep the book's prose in step with its results (:mod:`.prose`)."""
