@@ -81,62 +81,114 @@ class NormalizedPolicy:
         self.var = np.asarray(var, dtype=np.float64)
         self.clip_obs = float(clip_obs)
         self.epsilon = float(epsilon)
-        self._fast_deterministic = _plain_gaussian(policy)  # decided once, not at every step
+        self._scale = np.sqrt(self.var + self.epsilon)
+        # Decided once, not at every step: the actor as a list of torch calls, or None.
+        self._actor = _actor_layers(policy) if _plain_gaussian(policy) else None
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
-        z = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
+        z = (np.asarray(obs, dtype=np.float64) - self.mean) / self._scale
         return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
         z = self.normalize(obs)
-        if deterministic and self._fast_deterministic:
-            return self._mean_action(z), None
+        if deterministic and self._actor is not None:
+            return self._mean_action(z, self._actor), None
         action, _ = self.policy.predict(z, deterministic=deterministic)
         return action, None
 
-    def _mean_action(self, z: np.ndarray) -> np.ndarray:
+    def _mean_action(self, z: np.ndarray, actor: list[Any]) -> np.ndarray:
         """The deterministic action, computed as SB3's ``predict`` computes it, without its
-        per-call overhead (switching every module to eval mode, building the distribution):
-        an evaluation episode took 0.42 s, most of it there. Same kernels on the same shapes,
-        so the same bits; ``tests/test_ppo.py`` compares the two."""
+        per-call overhead (switching every module to eval mode, building the distribution,
+        going through each module's ``__call__``): an evaluation episode took 0.42 s, most of
+        it there. The same kernels (``linear``, ``tanh``) on the same shapes, so the same
+        bits; ``tests/test_ppo.py`` compares the two."""
         import torch
-        from stable_baselines3.common.preprocessing import preprocess_obs
 
         p = self.policy
-        with torch.no_grad():
-            x = torch.as_tensor(z).reshape((-1, *p.observation_space.shape))
-            features = p.pi_features_extractor(preprocess_obs(x, p.observation_space, p.normalize_images))
-            mean = p.action_net(p.mlp_extractor.forward_actor(features))
-        action = np.clip(mean.numpy().reshape((-1, *p.action_space.shape)), p.action_space.low, p.action_space.high)
+        with torch.inference_mode():
+            x = torch.as_tensor(z).reshape((-1, *p.observation_space.shape)).flatten(1).float()
+            for layer in actor:
+                x = layer(x)
+        action = np.clip(x.numpy().reshape((-1, *p.action_space.shape)), p.action_space.low, p.action_space.high)
         return action.squeeze(axis=0) if z.ndim == 1 else action
 
 
-class TrainingInfo(gym.Wrapper):
-    """Keeps only ``unstable`` of the environment's per-step ``info`` while PPO trains.
+def _actor_layers(policy: Any) -> list[Any] | None:
+    """The deterministic actor of an SB3 ``MlpPolicy`` (flatten, linear/tanh/ReLU layers,
+    then the action mean's linear layer) as plain torch calls, or None if it is anything
+    else (then ``predict`` goes through SB3). The calls hold the live parameters, so they
+    follow training."""
+    import functools
 
-    SB3's ``DummyVecEnv`` deep-copies every environment's info dict at every step, and the
-    environment's carries seven arrays of measurements that the learner never reads: the copy
-    took 13 % of a PPO run's wall time (3.29k steps/s with it, 3.77k without, same weights
-    after 61k steps; measured with ``cProfile`` on the 2-core machine). It also turns off the
-    physics-rate contacts (``substep_contacts``), which cost another 7 %. Evaluations and
-    rollouts use the full environment.
+    import torch
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    if not isinstance(policy.pi_features_extractor, FlattenExtractor):
+        return None
+    if len(policy.observation_space.shape) != 1:
+        return None
+    modules = [*policy.mlp_extractor.policy_net, policy.action_net]
+    layers: list[Any] = []
+    for m in modules:
+        if isinstance(m, torch.nn.Linear):
+            layers.append(functools.partial(torch.nn.functional.linear, weight=m.weight, bias=m.bias))
+        elif isinstance(m, torch.nn.Tanh):
+            layers.append(torch.tanh)
+        elif isinstance(m, torch.nn.ReLU):
+            layers.append(torch.relu)
+        else:
+            return None
+    return layers
+
+
+def training_env(cfg: RunConfig) -> gym.Env:
+    """One of PPO's training copies of the run's environment: it returns a lean ``info``.
+
+    The environment's ``info`` carries seven arrays of measurements that the learner never
+    reads, and SB3's ``DummyVecEnv`` deep-copies every info dict at every step: building and
+    copying them took 13 % of a PPO run's wall time (3.29k steps/s with them, 3.77k without,
+    same weights; measured with ``cProfile`` on the 2-core machine). So the copies skip the
+    measurements (``measurements``) and the physics-rate contacts (``substep_contacts``,
+    another 7 %); evaluations and rollouts use the full environment.
     """
+    env = make_env(cfg)
+    env.measurements = False  # info is {"unstable": ...}: all PPO reads (through the Monitor)
+    env.substep_contacts = False
+    return env
 
-    def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
-        env.unwrapped.substep_contacts = False  # type: ignore[attr-defined]  # not read while training
 
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return obs, reward, terminated, truncated, {"unstable": info["unstable"]}
+def _lean_dummy_vec_env():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class LeanDummyVecEnv(DummyVecEnv):
+        """``DummyVecEnv`` returning a shallow copy of its info list instead of a deep copy.
+
+        Safe because every environment returns a fresh info dict at every step (SB3 adds
+        its own keys to that fresh dict), so nothing a caller keeps is overwritten later;
+        the deep copy was 5 % of a PPO run's wall time.
+        """
+
+        def step_wait(self):
+            # The same loop as DummyVecEnv.step_wait (stable-baselines3 2.x), minus deepcopy.
+            for i, env in enumerate(self.envs):
+                obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = env.step(self.actions[i])
+                self.buf_dones[i] = terminated or truncated
+                self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
+                if self.buf_dones[i]:
+                    self.buf_infos[i]["terminal_observation"] = obs
+                    obs, self.reset_infos[i] = env.reset()
+                self._save_obs(i, obs)
+            return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), list(self.buf_infos)
+
+    return LeanDummyVecEnv
 
 
 def make_vec_env(cfg: RunConfig):
     """``ppo_n_envs`` copies of the run's environment in one process, normalised."""
     from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import VecNormalize
 
-    venv = DummyVecEnv([lambda: Monitor(TrainingInfo(make_env(cfg))) for _ in range(cfg.ppo_n_envs)])
+    venv = _lean_dummy_vec_env()([lambda: Monitor(training_env(cfg)) for _ in range(cfg.ppo_n_envs)])
     return VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=cfg.gamma)
 
 

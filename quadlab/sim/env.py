@@ -16,6 +16,7 @@ from quadlab.sim.gaits import GaitMap, resolve_gait
 from quadlab.sim.model import build_model, total_mass
 from quadlab.util.validate import finite_number, integer
 
+#: The id to pass to ``gymnasium.make`` (registered by :func:`~quadlab.sim.env.register_envs`).
 ENV_ID = "quadlab/PlanarQuadruped-v0"
 
 #: Names of the 29 observation entries, in order (recorded in every artifact's manifest).
@@ -47,17 +48,17 @@ class PlanarQuadrupedEnv(gym.Env):
 
     **Observation space** (29 values, :data:`OBSERVATION_LAYOUT`):
 
-    =====  =====================================  ======
-    index  observation                            unit
-    =====  =====================================  ======
-    0      torso height (rootz)                   m
-    1      torso pitch (rooty)                    rad
-    2-13   the 12 leg joint angles, actuator order rad
-    14     forward velocity of the torso (rootx)  m/s
-    15     vertical velocity of the torso         m/s
-    16     pitch rate                             rad/s
-    17-28  the 12 leg joint velocities            rad/s
-    =====  =====================================  ======
+    =====  =======================================  ======
+    index  observation                              unit
+    =====  =======================================  ======
+    0      torso height (rootz)                     m
+    1      torso pitch (rooty)                      rad
+    2-13   the 12 leg joint angles, actuator order  rad
+    14     forward velocity of the torso (rootx)    m/s
+    15     vertical velocity of the torso           m/s
+    16     pitch rate                               rad/s
+    17-28  the 12 leg joint velocities              rad/s
+    =====  =======================================  ======
 
     The torso's x position is left out, so the policy cannot see how far it has run.
 
@@ -82,26 +83,29 @@ class PlanarQuadrupedEnv(gym.Env):
 
     **Info** each step:
 
-    ==================  ==============================================================
-    key                 meaning
-    ==================  ==============================================================
-    x_velocity          forward velocity v over the step (m/s)
-    x_position          torso x position after the step (m)
-    reward_forward      -|v - target_speed|
-    reward_ctrl         -energy_weight * energy_index
-    energy_index        sum of squared applied controls this step (paper Eq. 3 term)
-    torque              the 12 joint torques (N·m), gear x control
-    joint_velocity      the 12 joint velocities after the step (rad/s)
-    joint_power         torque x (joint angle change over the step) / dt (W), per joint
-    foot_contact        bool[4], floor contact of LF, RF, LH, RH
-    foot_force          float[4], normal contact force on each foot (N)
-    foot_contact_       bool[frame_skip, 4], floor contact at every physics step of the
-    substeps            control step (row k at k x 0.01 s after its start; the last row is
-                        ``foot_contact``)
-    foot_force_         float[frame_skip, 4], the normal forces likewise (N)
-    substeps            (both absent when ``env.substep_contacts`` is set False)
-    unstable            True when the step diverged (the episode then terminates)
-    ==================  ==============================================================
+    =====================  ==============================================================
+    key                    meaning
+    =====================  ==============================================================
+    x_velocity             forward velocity v over the step (m/s)
+    x_position             torso x position after the step (m)
+    reward_forward         -abs(v - target_speed)
+    reward_ctrl            -energy_weight * energy_index
+    energy_index           sum of squared applied controls this step (paper Eq. 3 term)
+    torque                 the 12 joint torques (N·m), gear x control
+    joint_velocity         the 12 joint velocities after the step (rad/s)
+    joint_power            torque x (joint angle change over the step) / dt (W), per joint
+    foot_contact           bool[4], floor contact of LF, RF, LH, RH
+    foot_force             float[4], normal contact force on each foot (N)
+    foot_contact_substeps  bool[frame_skip, 4], floor contact at every physics step of the
+                           control step (row k at k x 0.01 s after its start; the last row is
+                           ``foot_contact``)
+    foot_force_substeps    float[frame_skip, 4], the normal forces likewise (N)
+                           (both absent when ``env.substep_contacts`` is set False)
+    unstable               True when the step diverged (the episode then terminates)
+    =====================  ==============================================================
+
+    With ``env.measurements = False`` the step's ``info`` holds ``unstable`` alone (for a
+    learner that reads nothing else; the trajectory and the reward are the same).
 
     **Info at reset**: the keys above that exist before a step, for the starting state:
     ``x_position``, ``joint_velocity``, ``foot_contact``, ``foot_force`` and ``unstable``
@@ -125,25 +129,25 @@ class PlanarQuadrupedEnv(gym.Env):
       follows ``dt``; ``info`` reports contacts at every physics step
       (``foot_contact_substeps``, ``foot_force_substeps``).
 
-    Args:
-        gait: a gait name from :data:`quadlab.sim.gaits.GAITS` or a :class:`~quadlab.sim.gaits.GaitMap`.
-        target_speed: target forward speed in m/s (the paper uses 3 and 5).
-        energy_weight: weight of the squared-control cost (0.1 in the paper).
-        springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"``.
-        stiffness_scale: factor on every leg joint's stiffness, 0 to 10 (the integrator's range).
-        damping_scale: factor on every leg joint's damping, 0 to 1000.
-        joints: per-joint overrides, see :func:`quadlab.sim.model.model_spec`.
-        body_masses: body mass overrides in kg, see :func:`quadlab.sim.model.model_spec`.
-        gait_delay: delay in control steps for ``gait="delayed-gallop"`` (default 15, at most
-            :data:`~quadlab.sim.gaits.MAX_GAIT_DELAY`).
-        frame_skip: physics steps of 0.01 s per control step (5, so dt = 0.05 s).
-        episode_steps: control steps per episode (1000). (Named so that it does not clash
-            with ``gym.make``'s own ``max_episode_steps``, which adds a TimeLimit wrapper.)
-        reset_noise_scale: scale of the starting-state noise (0.1).
-        render_mode: ``None`` or ``"rgb_array"``.
-        width, height: rendered frame size in pixels (480 x 480).
-        camera: camera name for rendering (``"track"`` follows the torso).
-        fast_render: keep shadows and multisampling off (fast on software renderers).
+    :param gait: a gait name from :data:`quadlab.sim.gaits.GAITS` or a :class:`~quadlab.sim.gaits.GaitMap`.
+    :param target_speed: target forward speed in m/s (the paper uses 3 and 5).
+    :param energy_weight: weight of the squared-control cost (0.1 in the paper).
+    :param springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"``.
+    :param stiffness_scale: factor on every leg joint's stiffness, 0 to 10 (the integrator's range).
+    :param damping_scale: factor on every leg joint's damping, 0 to 1000.
+    :param joints: per-joint overrides, see :func:`quadlab.sim.model.model_spec`.
+    :param body_masses: body mass overrides in kg, see :func:`quadlab.sim.model.model_spec`.
+    :param gait_delay: delay in control steps for ``gait="delayed-gallop"`` (default 15, at most
+        :data:`~quadlab.sim.gaits.MAX_GAIT_DELAY`).
+    :param frame_skip: physics steps of 0.01 s per control step (5, so dt = 0.05 s).
+    :param episode_steps: control steps per episode (1000). (Named so that it does not clash
+        with ``gym.make``'s own ``max_episode_steps``, which adds a TimeLimit wrapper.)
+    :param reset_noise_scale: scale of the starting-state noise (0.1).
+    :param render_mode: ``None`` or ``"rgb_array"``.
+    :param width: rendered frame width in pixels (480).
+    :param height: rendered frame height in pixels (480).
+    :param camera: camera name for rendering (``"track"`` follows the torso).
+    :param fast_render: keep shadows and multisampling off (fast on software renderers).
     """
 
     # The class's rate is the default dt's; each instance sets its own from its dt.
@@ -211,6 +215,10 @@ class PlanarQuadrupedEnv(gym.Env):
         #: A learner that never reads them may set this False: one ``mj_step`` call per
         #: control step instead of ``frame_skip`` is about 7 % faster, same trajectory.
         self.substep_contacts = True
+        #: Return the measurements in ``info``. A learner that reads only ``unstable`` (PPO's
+        #: training copies) may set this False: ``info`` is then ``{"unstable": ...}`` and the
+        #: step skips computing the rest. Same trajectory, same reward.
+        self.measurements = True
         self.init_qpos = self.data.qpos.copy()
         self.init_qvel = self.data.qvel.copy()
         self.action_space = spaces.Box(-1.0, 1.0, (self.gait.action_dim,), dtype=np.float32)
@@ -251,7 +259,8 @@ class PlanarQuadrupedEnv(gym.Env):
         data.ctrl[:] = u
         qpos = data.qpos
         x_before = qpos[0]
-        q_before = qpos[3:].copy()
+        measurements = self.measurements
+        q_before = qpos[3:].copy() if measurements else qpos[3:]  # (a view, unused then)
         t_before = data.time
         # One physics step at a time, to read the touch sensors at every one of them (a stride
         # is only 5-8 control steps long). MuJoCo computes sensors in the forward pass at the
@@ -286,6 +295,12 @@ class PlanarQuadrupedEnv(gym.Env):
         energy_index = float(u @ u)
         reward_forward = -abs(velocity - self.target_speed)
         reward_ctrl = -self.energy_weight * energy_index
+        if unstable:
+            self._diverged = True
+        truncated = self._steps >= self.episode_steps
+        reward = reward_forward + reward_ctrl
+        if not measurements:
+            return self._observation(), reward, unstable, truncated, {"unstable": unstable}
         torque = self.gear * u  # joint torque in N·m (motor force times gear)
         touch = forces[-1]
         info = {
@@ -304,10 +319,7 @@ class PlanarQuadrupedEnv(gym.Env):
         if self.substep_contacts:
             info["foot_contact_substeps"] = forces > 0.0
             info["foot_force_substeps"] = forces.copy()
-        if unstable:
-            self._diverged = True
-        truncated = self._steps >= self.episode_steps
-        return self._observation(), reward_forward + reward_ctrl, unstable, truncated, info
+        return self._observation(), reward, unstable, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":
