@@ -81,7 +81,48 @@ launch_buttons:
 sphinx:
   local_extensions:
     jb_fixes: book/_ext   # de-duplicated inline scripts, author-year bibliography labels
+  # The API reference (book/api.md, book/api/*.md) is generated from the docstrings; these
+  # extensions ship with Sphinx (nothing to pin or download). The docstrings are reST (field
+  # lists, ``#:`` comments), so napoleon is not loaded: it would read the words before the
+  # first colon of every constant's or attribute's docstring ("Axis labels: ...") as a type.
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - sphinx.ext.autosummary
+    - sphinx.ext.viewcode
   config:
+    # -- API reference (autodoc imports every module: MUJOCO_GL=egl, which quadlab sets
+    # itself on a Linux machine without a display, keeps that headless)
+    autodoc_default_options:
+      members: true
+      undoc-members: true
+      show-inheritance: true
+    autodoc_member_order: bysource
+    autodoc_typehints: description        # types in the parameter list, not in the signature
+    autodoc_typehints_description_target: documented_params
+    autodoc_typehints_format: short
+    autodoc_preserve_defaults: true       # a default shows as written (DPI), not as its value
+    autoclass_content: both               # a class's docstring and its __init__'s
+    autodoc_inherit_docstrings: false     # not Gymnasium's docstrings for reset, step, render
+    # Names imported only for type checking (``if TYPE_CHECKING:``) stay strings in the
+    # annotations; these say which object each one is.
+    autodoc_type_aliases:
+      Rollout: quadlab.measure.rollout.Rollout
+      RunConfig: quadlab.runs.config.RunConfig
+      Clip: quadlab.studies.clips.Clip
+      Figure: matplotlib.figure.Figure
+      Axes: matplotlib.axes.Axes
+      ArrayLike: numpy.typing.ArrayLike
+    autosummary_generate: false           # the pages list their modules; no stub files
+    viewcode_line_numbers: true
+    # The book builds offline, so there is no intersphinx inventory of the standard library
+    # or of the third-party packages the API names in its types and docstrings: such
+    # references are left unlinked instead of failing the nitpicky build. Every name of
+    # quadlab itself must resolve.
+    nitpick_ignore_regex:
+      - [py:.*, "(numpy|np|pandas|pd|scipy|matplotlib|torch|gymnasium|gym|mujoco|stable_baselines3|ray|ipywidgets|IPython)(\\..*)?"]
+      # ... the same types where an annotation names them as imported (``Axes | None``)
+      - [py:class, "Axes|Figure|ArrayLike|Path"]
+      - [py:.*, "(pathlib|os|collections|typing|types|concurrent|subprocess|contextlib|json|datetime)(\\..*)?"]
     html_context:
       default_mode: auto  # the theme logs a console error on first visit if this is empty
     nb_execution_raise_on_error: true

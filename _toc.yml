@@ -15,4 +15,13 @@ chapters:
   - file: book/08_beyond_the_paper
   - file: book/analysis_plan
   - file: book/teaching
+  - file: book/glossary
+  - file: book/api
+    sections:
+      - file: book/api/studies
+      - file: book/api/analysis
+      - file: book/api/runs
+      - file: book/api/measure
+      - file: book/api/sim
+      - file: book/api/util
   - file: book/bibliography

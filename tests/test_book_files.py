@@ -221,6 +221,36 @@ def test_no_chapter_exists_twice():
     assert not twins, f"the same page exists as both .md and .ipynb (keep one): {twins}"
 
 
+#: The subpackages the API reference documents, one page each (book/api/<name>.md).
+API_PACKAGES = ("sim", "measure", "runs", "analysis", "studies", "util")
+AUTOMODULE = re.compile(r"^\.\. automodule:: (\S+)", re.M)
+
+
+def test_api_reference_documents_every_module_and_is_in_toc():
+    """Each subpackage has its page, listed in _toc.yml after the glossary and before the
+    bibliography, and the page has an automodule for the package and for each of its modules
+    (a new module must be added to its page, or it would be missing from the reference)."""
+    order = [_stem(e) for e in _toc_entries()]
+    api_pages = [e for e in order if e.startswith("book/api/")]
+    assert sorted(api_pages) == sorted(f"book/api/{name}" for name in API_PACKAGES), api_pages
+    tail = ["book/teaching", "book/glossary", "book/api", *api_pages, "book/bibliography"]
+    assert order[-len(tail) :] == tail, f"_toc.yml should end with {tail}, got {order[-len(tail) :]}"
+    problems = []
+    for name in API_PACKAGES:
+        page = BOOK / "api" / f"{name}.md"
+        documented = set(AUTOMODULE.findall(page.read_text())) if page.exists() else set()
+        modules = {f"quadlab.{name}"} | {
+            f"quadlab.{name}.{m.stem}" for m in (ROOT / "quadlab" / name).glob("*.py") if not m.name.startswith("_")
+        }
+        if modules - documented:
+            problems.append(f"{page.relative_to(ROOT)} lacks an automodule for {sorted(modules - documented)}")
+        if documented - modules:
+            problems.append(
+                f"{page.relative_to(ROOT)} documents modules that do not exist: {sorted(documented - modules)}"
+            )
+    assert not problems, problems
+
+
 # ------------------------------------------------------------------ bibliography
 
 

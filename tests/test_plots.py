@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import math
+import os
 import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
+from matplotlib.text import Text
 from test_analysis import BOUND, ROTARY, STEPS, TROT, fake_rollout, make_history, paper_history, rising
 
 from quadlab import analysis, cli
@@ -125,6 +129,87 @@ def test_save_figure_is_atomic_and_writes_png(tmp_path):
     path = plots.save_figure(fig, tmp_path / "sub" / "f.png")
     assert path.read_bytes()[:8] == PNG_MAGIC
     assert [p.name for p in path.parent.iterdir()] == ["f.png"]  # no temporary left behind
+
+
+def caption_record(duty: float = 0.5, **lags: object) -> dict[str, object]:
+    record: dict[str, object] = {f"duty_{f}": duty for f in ("LF", "RF", "LH", "RH")}
+    record.update({"lag_fore_lr": 0.0, "lag_hind_lr": 0.0, "lag_fore_hind": 0.0, "lag_diagonal": 0.0})
+    record.update(lags)
+    return record
+
+
+@pytest.mark.parametrize(
+    "lag, shown",
+    [
+        (0.998, "0.00"),  # in phase, the second foot landing just before the first: not 1.00
+        (1.0, "0.00"),
+        (0.0, "0.00"),
+        (0.004, "0.00"),
+        (-0.001, "0.00"),  # not "-0.00"
+        (0.994, "0.99"),
+        (0.5, "0.50"),
+        (0.251, "0.25"),
+        (1.25, "0.25"),
+        (np.float32(0.999), "0.00"),
+        (math.nan, "–"),
+        (math.inf, "–"),
+        (None, "–"),
+    ],
+)
+def test_gait_caption_shows_lags_wrapped_into_one_stride_after_rounding(lag, shown):
+    duty_line, lag_line = plots._gait_caption(caption_record(lag_fore_lr=lag)).split("\n")
+    assert lag_line.startswith(f"lags: fore L→R {shown},")
+    assert "hind L→R 0.00" in lag_line and "LF→RH 0.00" in lag_line
+    assert duty_line == "duty LF 0.50 RF 0.50 LH 0.50 RH 0.50"
+
+
+def test_gait_caption_does_not_wrap_duty_factors():
+    duty_line, _ = plots._gait_caption(caption_record(duty=1.0)).split("\n")
+    assert duty_line == "duty LF 1.00 RF 1.00 LH 1.00 RH 1.00"  # a foot that never lifts
+    assert plots._gait_caption(caption_record(duty=0.998)).startswith("duty LF 1.00")
+
+
+def test_figure_3_titles_are_readable_and_show_no_lag_of_one():
+    fig = plots.figure_3({"gallop": fake_rollout(BOUND), "trot": fake_rollout(TROT)}, seconds=2.0)
+    sizes = []
+    for ax in fig.get_axes():
+        title = ax.get_title()
+        lags = title.splitlines()[-1]
+        assert lags.startswith("lags: ") and "1.00" not in lags
+        texts = [t for t in ax.get_children() if isinstance(t, Text) and t.get_text() == title]
+        sizes += [t.get_fontsize() for t in (*texts, *ax.get_yticklabels())]
+    assert len(sizes) == 2 * (1 + 4)
+    # matplotlib's "medium" (rc font.size, 10 pt by default) or larger: nothing "small"
+    assert min(sizes) >= matplotlib.rcParams["font.size"]
+
+
+BOOK = Path(__file__).resolve().parent.parent / "book"
+
+
+def test_book_matplotlibrc_is_valid_and_read_by_chapters():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an unknown key is only a warning in matplotlib
+        rc = matplotlib.rc_params_from_file(BOOK / "matplotlibrc", fail_on_error=True, use_default_template=False)
+    assert rc["figure.dpi"] >= 150 and rc["savefig.dpi"] >= 150
+    assert rc["savefig.dpi"] == plots.DPI
+    assert rc["font.size"] >= 10 and min(rc[k] for k in ("xtick.labelsize", "ytick.labelsize", "legend.fontsize")) >= 9
+    assert "backend" not in rc  # notebooks need the inline backend
+    # The chapters run with book/ as working directory, where matplotlib finds the file.
+    env = {k: v for k, v in os.environ.items() if k not in ("MATPLOTLIBRC", "MPLBACKEND")}
+    done = subprocess.run(
+        [sys.executable, "-c", "import matplotlib as m; print(m.matplotlib_fname()); print(m.rcParams['figure.dpi'])"],
+        cwd=BOOK,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    fname, dpi = done.stdout.split()
+    assert (BOOK / fname).resolve() == (BOOK / "matplotlibrc").resolve()  # a relative name is relative to book/
+    assert float(dpi) == rc["figure.dpi"]
 
 
 # --------------------------------------------------------------------------- a real quick sweep

@@ -61,6 +61,7 @@ INTENDED_GAITS: dict[str, frozenset[str]] = {
 #: The verdict words of the plan.
 SUPPORTED, CONTRADICTED, NOT_RESOLVED = "supported", "contradicted", "not resolved"
 BY_CONSTRUCTION, NO_DATA = "by construction", "no data"
+#: Every verdict a row of the claims table can get, in this order.
 VERDICTS: tuple[str, ...] = (SUPPORTED, CONTRADICTED, NOT_RESOLVED, BY_CONSTRUCTION, NO_DATA)
 #: Family-wise error rate of the verdicts (Holm-adjusted p below it decides).
 ALPHA = 0.05
@@ -325,8 +326,10 @@ def claims_table(
     evaluation rollouts and adds the three gait rows (without it they are left out, and so out
     of the family). The plan labels gaits from contacts at the physics rate: pass
     ``load_rollouts_by_run(configs, results_dir, physics_contacts=True)``, as ``quadlab
-    claims`` does (the rollouts of :func:`quadlab.analysis.load_experiment` keep the contacts
-    they were recorded with, at the control rate for runs older than physics-rate contacts).
+    claims`` does (the rollouts of
+    :func:`quadlab.analysis.load_experiment <quadlab.analysis.shipped.load_experiment>` keep
+    the contacts they were recorded with, at the control rate for runs older than
+    physics-rate contacts).
     A run's gait is :func:`quadlab.analysis.gait_runs.modal_labels` of its episodes' labels
     (ties: the earliest episode's label).
     ``window`` is the number of last evaluations that make a final value (the plan's 10);
@@ -375,7 +378,8 @@ def claims_table(
        the right legs, so left and right move in phase; the row is shown, not tested); the
        trot map's runs are "trot-like"; with no specification, most runs are NOT one clean
        symmetric gait (bound, pronk or trot-like).
-    3.-4. Final distance (Fig. 4): trot - gallop at v3 (+), gallop - trot at v5 (+).
+    3. Final distance at v3 (Fig. 4): trot - gallop (+).
+    4. Final distance at v5 (Fig. 4): gallop - trot (+).
     5. Gallop uses less energy than trot at v3 and v5 (Fig. 4): gallop - trot (-) under the
        paper's energy index (Eq. 3; a sum over a fixed number of steps), energy per metre,
        index per metre and cost of transport.

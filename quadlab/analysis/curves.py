@@ -98,7 +98,7 @@ def final_values(history: pd.DataFrame, metric: str, window: int = 10) -> pd.Dat
     """``metric`` of every evaluation episode in each run's last ``window`` evaluations.
 
     Episode-level rows (columns ``run_id, condition, seed, timesteps, episode, value``) so that
-    :func:`hierarchical_bootstrap_diff` can resample seeds and then episodes within seeds.
+    :func:`~quadlab.analysis.statistics.hierarchical_bootstrap_diff` can resample seeds and then episodes within seeds.
     NaN values are dropped.
     """
     _check_metric(history, metric)

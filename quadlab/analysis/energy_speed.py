@@ -114,6 +114,7 @@ MEASURES: dict[str, str] = {
 #: Columns a history needs (:func:`quadlab.runs.results.load_history`).
 HISTORY_COLUMNS = ("run_id", "gait", "target_speed", "seed", "timesteps", "episode")
 _SUMMED = ("distance", "positive_work", "energy_index", "mean_speed")
+#: Columns of :func:`run_table`, one row per run.
 RUN_COLUMNS = [
     "run_id",
     "gait",
@@ -139,6 +140,7 @@ CELL_COLUMNS = [
     *[f"{m}{s}" for m in _CELL_VALUES for s in ("", "_lo", "_hi")],
     "note",
 ]
+#: Columns of :func:`estimates_table`, one row per estimate.
 ESTIMATE_COLUMNS = [
     "measure",
     "estimate",
@@ -753,7 +755,7 @@ def plot_energy_speed(result: EnergySpeed, title: str | None = None) -> Figure:
                 for x, y, target in zip(c["reached_speed"], c[measure], c["target_speed"]):
                     if np.isfinite(x) and np.isfinite(y):  # which target speed the mean belongs to
                         ax.annotate(
-                            f"{target:g}", (x, y), xytext=(4, 3), textcoords="offset points", fontsize="x-small",
+                            f"{target:g}", (x, y), xytext=(4, 3), textcoords="offset points", fontsize="small",
                             color=colour,
                         )  # fmt: skip
             row = est[(est["measure"] == measure) & (est["estimate"] == "speed of minimum") & (est["gaits"] == gait)]
@@ -775,7 +777,7 @@ def plot_energy_speed(result: EnergySpeed, title: str | None = None) -> Figure:
                 ax.axvspan(e["speed_lo"], e["speed_hi"], color="0.5", alpha=0.13, lw=0, zorder=0)
             ax.annotate(
                 e["gaits"], (e["speed"], 1), xycoords=("data", "axes fraction"), xytext=(2, -3),
-                textcoords="offset points", rotation=90, ha="left", va="top", fontsize="x-small", color="0.25",
+                textcoords="offset points", rotation=90, ha="left", va="top", fontsize="small", color="0.25",
             )  # fmt: skip
         ax.set_ylabel(MEASURES[measure])
         ax.grid(alpha=0.3)
@@ -810,7 +812,7 @@ def plot_energy_speed(result: EnergySpeed, title: str | None = None) -> Figure:
     top.set_xlabel(f"Froude number v² / (g h), h = {h:.3f} m (standing hip height)")
     fastest = np.nanmax([*runs["reached_speed"].to_numpy(dtype=float), 1.0])
     axes[0].set_xlim(0, 1.05 * fastest + 0.1)
-    fig.legend(handles=legend, loc="outside lower center", ncols=2, fontsize="small", frameon=False)
+    fig.legend(handles=legend, loc="outside lower center", ncols=2, fontsize="medium", frameon=False)
     total = f" of {result.n_total}" if result.n_total is not None else ""
     empty = int((cells["n_runs"] == 0).sum())
     default = f"Energy-speed curves ({len(runs)}{total} runs" + (

@@ -1,21 +1,23 @@
 """The paper's figures, redrawn from a results folder, and a picture of the claims table.
 
-==========================  ==================================================================
-function                    figure
-==========================  ==================================================================
-:func:`plot_learning_curves` any conditions: one row per metric, mean line and std band
-:func:`figure_2`            no specification / trot / gallop at speed 3 (paper Fig. 2)
-:func:`figure_3`            gait diagrams of the final policies (paper Fig. 3)
-:func:`figure_4`            trot and gallop at speeds 3 and 5 (paper Fig. 4)
-:func:`figure_5`            min / default / max spring effect, gallop at speed 3 (paper Fig. 5)
-:func:`plot_claims`         each claim's effect with its 95 % CI
-(energy-speed)              :func:`quadlab.analysis.energy_speed.plot_energy_speed`
-:func:`experiment_figures`  all figures of an experiment, written as PNG files
-==========================  ==================================================================
+==============================  ==================================================================
+function                        figure
+==============================  ==================================================================
+:func:`plot_learning_curves`    any conditions: one row per metric, mean line and std band
+:func:`figure_2`                no specification / trot / gallop at speed 3 (paper Fig. 2)
+:func:`figure_3`                gait diagrams of the final policies (paper Fig. 3)
+:func:`figure_4`                trot and gallop at speeds 3 and 5 (paper Fig. 4)
+:func:`figure_5`                min / default / max spring effect, gallop at speed 3 (paper Fig. 5)
+:func:`plot_claims`             each claim's effect with its 95 % CI
+(energy-speed)                  :func:`quadlab.analysis.energy_speed.plot_energy_speed`
+:func:`experiment_figures`      all figures of an experiment, written as PNG files
+==============================  ==================================================================
 
 Every function returns a :class:`matplotlib.figure.Figure` made without pyplot, so nothing
 opens a window, notebooks show each figure once, and no figure stays alive in pyplot's
-registry after it is dropped.
+registry after it is dropped. Text is never set below matplotlib's "medium" size (the rc
+``font.size``; 11 pt in the book's chapters, ``book/matplotlibrc``), and files are written at
+:data:`DPI` dots per inch, so that labels stay readable when a page scales a figure down.
 """
 
 from __future__ import annotations
@@ -77,7 +79,10 @@ FIGURE_5 = {
     "gallop-v3-max": "maximum spring effect",
 }
 DEFAULT_METRICS = ("distance", "energy_index")
+#: Dots per inch of the figure files (:func:`save_figure`), as of the book's inline figures.
 DPI = 150
+#: Decimals of the numbers in the gait-diagram titles (:func:`figure_3`).
+CAPTION_DECIMALS = 2
 
 
 def metric_label(metric: str) -> str:
@@ -135,7 +140,7 @@ def plot_learning_curves(
         ax.set_ylabel(metric_label(metric))
         ax.grid(alpha=0.3)
     if drawn:
-        axes[0].legend(fontsize="small", loc="best")
+        axes[0].legend(loc="best")
     else:
         for ax in axes:
             ax.text(
@@ -193,16 +198,34 @@ def figure_5(history: pd.DataFrame, metrics: Sequence[str] = DEFAULT_METRICS) ->
 # --------------------------------------------------------------------------- gait diagrams
 
 
-def _gait_caption(record: Mapping[str, float | str]) -> str:
-    def fmt(x: float | str) -> str:
-        return f"{x:.2f}" if isinstance(x, (int, float)) and math.isfinite(x) else "–"
+def _caption_number(x: object, wrap: bool = False) -> str:
+    """``x`` with :data:`CAPTION_DECIMALS` decimals, "–" when it is missing or not finite.
 
-    duty = " ".join(f"{f} {fmt(record[f'duty_{f}'])}" for f in ("LF", "RF", "LH", "RH"))
-    lags = (
-        f"fore L→R {fmt(record['lag_fore_lr'])}, hind L→R {fmt(record['lag_hind_lr'])}, "
-        f"hind→fore {fmt(record['lag_fore_hind'])}, LF→RH {fmt(record['lag_diagonal'])}"
+    With ``wrap`` the number is a phase, a fraction of a stride: it is rounded to the shown
+    decimals first and then wrapped into [0, 1), so that a lag of 0.998 (a foot landing just
+    before the other, in phase) reads 0.00 and not 1.00.
+    """
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x):
+        return "–"
+    value = round(float(x), CAPTION_DECIMALS)
+    if wrap:
+        value = value % 1.0 + 0.0  # (+ 0.0 turns a -0.0 into 0.0)
+    return f"{value:.{CAPTION_DECIMALS}f}"
+
+
+def _gait_caption(record: Mapping[str, object]) -> str:
+    """Two lines for a gait diagram's title: the duty factors, and the lags (fractions of a
+    stride in [0, 1), see :mod:`quadlab.measure.gait_analysis`)."""
+    duty = " ".join(f"{f} {_caption_number(record[f'duty_{f}'])}" for f in ("LF", "RF", "LH", "RH"))
+    lag = {
+        k: _caption_number(record[k], wrap=True)
+        for k in ("lag_fore_lr", "lag_hind_lr", "lag_fore_hind", "lag_diagonal")
+    }
+    return (
+        f"duty {duty}\n"
+        f"lags: fore L→R {lag['lag_fore_lr']}, hind L→R {lag['lag_hind_lr']}, "
+        f"hind→fore {lag['lag_fore_hind']}, LF→RH {lag['lag_diagonal']}"
     )
-    return f"duty {duty}; lags {lags}"
 
 
 def figure_3(
@@ -211,7 +234,8 @@ def figure_3(
     """Paper Fig. 3: one gait diagram per condition over the last ``seconds`` of an episode.
 
     Each title gives the gait label of the whole episode (:func:`quadlab.measure.metrics.episode_record`),
-    its duty factors and its lags (fractions of a stride; see :mod:`quadlab.measure.gait_analysis`).
+    its duty factors and its lags (fractions of a stride in [0, 1), two decimals; see
+    :mod:`quadlab.measure.gait_analysis`).
     """
     from quadlab.measure.gait_analysis import plot_gait_diagram
     from quadlab.measure.metrics import episode_record
@@ -220,15 +244,15 @@ def figure_3(
         raise ValueError("figure_3 needs at least one rollout")
     seconds = finite_number("seconds", seconds, above=0)
     n = len(rollouts_by_condition)
-    fig = Figure(figsize=(8, 1.9 * n + 0.3), layout="constrained")
+    fig = Figure(figsize=(8, 2.2 * n + 0.4), layout="constrained")
     axes = fig.subplots(n, 1, squeeze=False)[:, 0]
     for ax, (cond, r) in zip(axes, rollouts_by_condition.items()):
         record = episode_record(r)
         t_end = r.steps * r.dt
         plot_gait_diagram(r.foot_contact, r.dt, ax=ax, t_start=max(0.0, t_end - seconds), t_end=t_end)
         name = (labels or {}).get(cond, cond)
-        ax.set_title(f"{name}: {record['label']}\n{_gait_caption(record)}", fontsize="small")
-    fig.suptitle("Gait diagrams of the final policies (stance bars; left orange, right blue)", fontsize="medium")
+        ax.set_title(f"{name}: {record['label']}; {_gait_caption(record)}", fontsize="medium")
+    fig.suptitle("Gait diagrams of the final policies (stance bars; left orange, right blue)", fontsize="large")
     return fig
 
 
@@ -252,15 +276,15 @@ def plot_claims(claims: pd.DataFrame) -> Figure:
     for ax, (stat, metric) in zip(axes, keys):
         rows = claims[(claims["statistic"] == stat) & (claims["metric"] == metric)].reset_index(drop=True)
         _claims_panel(ax, rows)
-        ax.set_title(f"{STATISTIC_TITLES.get(stat, stat)}: {metric_label(metric)}", fontsize="small", loc="left")
+        ax.set_title(f"{STATISTIC_TITLES.get(stat, stat)}: {metric_label(metric)}", fontsize="medium", loc="left")
     from matplotlib.lines import Line2D
 
     handles = [
         Line2D([], [], color=c, marker="o", ls="", label=v)
         for v, c in (*VERDICT_COLOURS.items(), ("not resolved", UNRESOLVED_COLOUR))
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=4, fontsize="small", frameon=False)
-    fig.suptitle("Claims of the paper: effect and 95 % CI (arrow: expected side)", fontsize="medium")
+    fig.legend(handles=handles, loc="outside lower center", ncols=4, frameon=False)
+    fig.suptitle("Claims of the paper: effect and 95 % CI (arrow: expected side)", fontsize="large")
     return fig
 
 
@@ -273,15 +297,14 @@ def _claims_panel(ax: Axes, rows: pd.DataFrame) -> None:
         arrow = "→" if row["expected_sign"] > 0 else "←"
         names.append(f"{row['comparison']} {arrow}")
         if not np.isfinite(row["effect"]):
-            ax.text(null, i, "  no data", va="center", fontsize="small", color=UNRESOLVED_COLOUR)
+            ax.text(null, i, "  no data", va="center", color=UNRESOLVED_COLOUR)
             continue
         colour = VERDICT_COLOURS.get(row["verdict"], UNRESOLVED_COLOUR)
         lo, hi = row["ci_lo"], row["ci_hi"]
         err = [[max(row["effect"] - lo, 0)], [max(hi - row["effect"], 0)]] if np.isfinite(lo) else None
         ax.errorbar(row["effect"], i, xerr=err, fmt="o", color=colour, capsize=3, ms=4)
-    ax.set_yticks(y, labels=names, fontsize="small")
+    ax.set_yticks(y, labels=names)
     ax.set_ylim(len(rows) - 0.5, -0.5)
-    ax.tick_params(axis="x", labelsize="small")
     ax.grid(axis="x", alpha=0.3)
 
 

@@ -97,7 +97,7 @@ def replay_run(folder: str | Path) -> list[Rollout]:
     evaluated them, and return the replayed rollouts (with physics-rate contacts).
 
     The folder is verified first (:func:`~quadlab.runs.results.verify_run`). Raises
-    :class:`ResultMismatch` with a one-line reason when the replay does not reproduce the
+    :class:`~quadlab.runs.results.ResultMismatch` with a one-line reason when the replay does not reproduce the
     stored rollouts (other code, other package versions, or an altered file). The shipped
     runs trained and evaluated with one torch thread (their manifests' ``torch_threads``);
     a caller that replays them sets the same (``torch.set_num_threads(1)``).
@@ -175,7 +175,7 @@ def write_physics_contacts(folder: str | Path, replayed: list[Rollout]) -> dict[
 def verify_physics_contacts(folder: str | Path) -> dict[str, Any]:
     """Check a run folder's derived file against its sidecar and its source; return the sidecar.
 
-    Raises :class:`ResultMismatch` with a one-line reason when the sidecar is unreadable or
+    Raises :class:`~quadlab.runs.results.ResultMismatch` with a one-line reason when the sidecar is unreadable or
     names another run, when ``physics_contacts.npz`` is missing or its SHA-256 is not the
     sidecar's, or when ``rollouts.npz`` is not the file it was derived from (its SHA-256 is
     neither the sidecar's nor the manifest's). Raises FileNotFoundError when there is no
@@ -253,7 +253,7 @@ def load_physics_rollouts(folder: str | Path, fallback: bool = False) -> list[Ro
     The folder is verified (:func:`~quadlab.runs.results.verify_run`). Rollouts that hold
     physics-rate contacts already are returned as stored; otherwise they come from the
     derived ``physics_contacts.npz`` after :func:`verify_physics_contacts` (a mismatch raises
-    :class:`ResultMismatch`). A run never replayed raises FileNotFoundError, or with
+    :class:`~quadlab.runs.results.ResultMismatch`). A run never replayed raises FileNotFoundError, or with
     ``fallback`` returns its control-rate rollouts.
     """
     from quadlab.runs.results import verify_run

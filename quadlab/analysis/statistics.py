@@ -29,8 +29,8 @@ values each; :func:`bootstrap_coverage` measures it). The Welch interval uses th
 distribution with the Welch-Satterthwaite degrees of freedom and covers about 95 % already
 at 3 values per group (:func:`welch_coverage`). The bootstrap functions stay for the
 descriptive intervals of the chapters' tables (e.g.
-:func:`quadlab.analysis.convergence_summary`), where an interval is read as a band, not as a
-test.
+:func:`quadlab.analysis.convergence_summary <quadlab.analysis.curves.convergence_summary>`),
+where an interval is read as a band, not as a test.
 
 The t and binomial distributions come from :mod:`scipy.stats`; Holm's correction and the
 exact permutation enumeration are written here (SciPy has no Holm correction).
@@ -167,7 +167,7 @@ def hierarchical_bootstrap_diff(
     a: pd.DataFrame, b: pd.DataFrame, n_boot: int = 10_000, seed: int = 0, level: float = 0.95
 ) -> tuple[float, float, float]:
     """``(estimate, lo, hi)`` of ``mean(a) - mean(b)``, where ``a`` and ``b`` have columns
-    ``run_id, episode, value`` (e.g. from :func:`final_values`).
+    ``run_id, episode, value`` (e.g. from :func:`~quadlab.analysis.curves.final_values`).
 
     Each group's mean is the mean of its per-run means. Each replicate resamples the runs
     (seeds) of each group with replacement, then the episode rows within every drawn run,

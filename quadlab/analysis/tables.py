@@ -12,7 +12,7 @@ function                           what it gives
 :func:`describe_claims`            one plain sentence per row of a claims table
 :func:`claims_text`                a claims table as aligned plain text (``quadlab claims``)
 :func:`verdict_counts`             how many claims rows have each verdict
-:func:`sac_settings_table`         the reference SAC settings, read from :class:`RunConfig`
+:func:`sac_settings_table`         the reference SAC settings, read from :class:`~quadlab.runs.config.RunConfig`
 :func:`left_joint_table`           the joint table of the six left joints
 :func:`map_text`                   gait maps as aligned text matrices, side by side
 =================================  ==========================================================
@@ -32,7 +32,7 @@ from quadlab.sim.gaits import GaitMap, resolve_gait
 from quadlab.sim.model import JOINT_NAMES, build_model
 
 #: Final values are the mean of each run's last ``FINAL_WINDOW`` evaluations, as in
-#: :func:`quadlab.analysis.claims_table`.
+#: :func:`quadlab.analysis.claims_table <quadlab.analysis.claims.claims_table>`.
 FINAL_WINDOW = 10
 
 
@@ -123,8 +123,9 @@ def _with_ci(est: float, lo: float, hi: float, digits: int) -> str:
 def convergence_table(
     history: pd.DataFrame, metric: str = "distance", labels: Mapping[str, str] | None = None, **kwargs: Any
 ) -> pd.DataFrame:
-    """:func:`quadlab.analysis.convergence_summary` as a table to read: one row per condition
-    (named by ``labels`` when given), each estimate written "mean [95 % CI]".
+    """:func:`quadlab.analysis.convergence_summary <quadlab.analysis.curves.convergence_summary>`
+    as a table to read: one row per condition (named by ``labels`` when given), each estimate
+    written "mean [95 % CI]".
 
     Columns: ``seeds``, ``reached 90 %`` (seeds whose smoothed curve got there),
     ``steps to 90 %``, ``AUC`` (mean of the curve over training) and ``final`` (mean of the
@@ -165,8 +166,9 @@ def _p_text(p: Any) -> str:
 
 
 def claims_view(claims: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
-    """Rows of :func:`quadlab.analysis.claims_table` made compact enough for a page: the
-    claim as the index, then ``comparison``, ``effect [95 % CI]`` (a dash without data),
+    """Rows of :func:`quadlab.analysis.claims_table <quadlab.analysis.claims.claims_table>`
+    made compact enough for a page: the claim as the index, then ``comparison``,
+    ``effect [95 % CI]`` (a dash without data),
     ``runs`` ("a vs b", finished runs on each side; "k of n" runs with the intended gait for
     the gait rows), ``p (Holm)`` (the Holm-adjusted p the verdict rests on; a dash for a row
     without a test) and ``verdict``."""
@@ -191,8 +193,9 @@ def _number(x: float) -> str:
 
 
 def describe_claims(claims: pd.DataFrame) -> list[str]:
-    """One sentence per row of :func:`quadlab.analysis.claims_table`: the claim, the measure,
-    the verdict and the numbers behind it (effect, 95 % interval, the test's p and the
+    """One sentence per row of
+    :func:`quadlab.analysis.claims_table <quadlab.analysis.claims.claims_table>`: the claim,
+    the measure, the verdict and the numbers behind it (effect, 95 % interval, the test's p and the
     Holm-adjusted p), or how many runs are still missing. Plain text that is also safe to
     show as a Markdown list."""
     lines = []
@@ -282,7 +285,7 @@ def claims_text(claims: pd.DataFrame, columns: Sequence[str] = CLAIMS_TEXT_COLUM
 
 
 def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
-    """Number of claims rows with each verdict of :data:`quadlab.analysis.VERDICTS`
+    """Number of claims rows with each verdict of :data:`quadlab.analysis.VERDICTS <quadlab.analysis.claims.VERDICTS>`
     ("supported", "contradicted", "not resolved", "by construction", "no data"), in that
     order, zeros included."""
     from quadlab.analysis.claims import VERDICTS
@@ -318,7 +321,7 @@ def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -
 # --------------------------------------------------------------------------- settings and the body
 
 
-#: What each reference setting of :class:`RunConfig` means, in the order of the table.
+#: What each reference setting of :class:`~quadlab.runs.config.RunConfig` means, in the order of the table.
 SAC_SETTINGS: dict[str, str] = {
     "hidden": "hidden layers: actor and each of two critics",
     "learning_rate": "Adam step size: actor, critics, temperature",
@@ -388,8 +391,9 @@ def _entry(x: float) -> str:
 
 def map_text(maps: Mapping[str, str | GaitMap]) -> str:
     """Gait maps as aligned text matrices, side by side under their titles: one row per
-    motor (named as in :data:`quadlab.sim.model.JOINT_NAMES`), one column per action entry
-    (``a0``, ``a1``, ...). A map with a delay gets a second block, its delayed matrix.
+    motor (named as in
+    :data:`quadlab.sim.model.JOINT_NAMES <quadlab.sim.constants.JOINT_NAMES>`), one column
+    per action entry (``a0``, ``a1``, ...). A map with a delay gets a second block, its delayed matrix.
     Compact enough for a 12 x 12 map to fit a book page."""
     from quadlab.sim.model import JOINT_NAMES
 

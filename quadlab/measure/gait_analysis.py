@@ -1,7 +1,7 @@
 """Gait diagrams and gait classification from foot-contact records.
 
 Every function takes ``contacts``, a ``(T, 4)`` boolean array with one row per sample and
-columns in :data:`quadlab.sim.model.FEET` order (LF, RF, LH, RH), and ``dt``, the time
+columns in :data:`quadlab.sim.model.FEET <quadlab.sim.constants.FEET>` order (LF, RF, LH, RH), and ``dt``, the time
 between rows in seconds: 0.05 for the environment's control steps (``Rollout.foot_contact``)
 or 0.01 for its physics steps (``Rollout.foot_contact_substeps``, flattened by
 :func:`rollout_contacts`). Prefer the physics rate: a stride of the learned gaits lasts only

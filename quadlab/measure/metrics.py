@@ -4,11 +4,12 @@
 metric                    definition                                          unit
 ========================  ==================================================  ========
 distance                  sum_t v(t) dt (paper Eq. 2)                         m
-tracking_score            sum_t (v_target - |v(t) - v_target|): the released  m/s·step
-                          plotting code's "performance"
+tracking_score            sum_t (v_target - abs(v(t) - v_target)): the        m/s·step
+                          released plotting code's "performance"
 energy_index              sum_t sum_i u_i(t)^2 (paper Eq. 3)                  --
 torque_squared            sum_t sum_i (gear_i u_i)^2 dt                       N²m²s
-abs_work                  sum_t sum_i |P_i(t)| dt, P = torque x joint speed   J
+abs_work                  sum_t sum_i abs(P_i(t)) dt,                         J
+                          P = torque x joint speed
 positive_work             sum_t sum_i max(P_i(t), 0) dt                       J
 energy_per_metre          positive_work / distance                            J/m
 cost_of_transport         positive_work / (m g distance)                      --

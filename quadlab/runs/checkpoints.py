@@ -52,7 +52,7 @@ class Checkpoints:
 
     def save(self, model, history: list[dict], wall_time: float, segments: list[dict] | None = None) -> Path:
         """Write a checkpoint; ``segments`` is the run's training provenance so far (see
-        :func:`train_run`), carried over to the manifest of the finished run."""
+        :func:`~quadlab.runs.training.train_run`), carried over to the manifest of the finished run."""
         steps = int(model.num_timesteps)
         folder = self.root / f"step-{steps}"
         if folder.exists():

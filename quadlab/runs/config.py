@@ -1,4 +1,4 @@
-"""What defines a run: :class:`RunConfig`, its stable id, and the history's columns.
+"""What defines a run: :class:`~quadlab.runs.config.RunConfig`, its stable id, and the history's columns.
 
 A run is described by one frozen :class:`RunConfig` (serialisable, with a stable id derived
 from its content). Every field is checked when the configuration is made, so a bad value is
@@ -26,7 +26,7 @@ from quadlab.sim.model import MAX_DAMPING_SCALE, MAX_STIFFNESS_SCALE, SPRING_CON
 from quadlab.util.quick import is_quick
 from quadlab.util.validate import finite_number, integer
 
-#: Columns of a run's evaluation history (one row per evaluation episode).
+#: The metric columns of a run's evaluation history (one row per evaluation episode).
 HISTORY_METRICS = (
     "distance",
     "tracking_score",
@@ -38,6 +38,7 @@ HISTORY_METRICS = (
     "mean_speed",
     "return",
 )
+#: Every column of the history: training steps, wall time (s), episode, its seed, the metrics.
 HISTORY_COLUMNS = ("timesteps", "wall_time", "episode", "eval_seed") + HISTORY_METRICS
 #: Evaluation episodes use their own seeds, the same at every evaluation of a run.
 EVAL_SEED_OFFSET = 1_000_000
@@ -52,7 +53,7 @@ BUDGET_DEFAULTS: dict[str, dict[str, int]] = {
     "sac": {"total_steps": 400_000, "eval_every": 1000, "checkpoint_every": 20_000},
     "ppo": {"total_steps": 2_000_000, "eval_every": 20_000, "checkpoint_every": 200_000},
 }
-#: The float fields and their allowed ranges (the bounds of :func:`finite_number`).
+#: The float fields and their allowed ranges (the bounds of :func:`~quadlab.util.validate.finite_number`).
 FLOAT_RANGES: dict[str, dict[str, float]] = {
     # the scales' upper bounds: where the integrator stays stable (measured, see quadlab.sim.model)
     "target_speed": {"minimum": 0},

@@ -8,9 +8,10 @@ trot-gallop    gallop and trot at target speeds 3 and 5          Fig. 4
 springs        gallop at speed 3, spring conditions min/default  Fig. 5
                /max
 paper          the union: 7 conditions x 3 seeds = 21 runs
-paper-ppo      the same 7 conditions with PPO, seeds 0-9 = 70 runs
+paper-ppo      the same 7 conditions with PPO, seeds 0-9 = 70
+               runs
 ppo-tune       PPO, seed 0: gallop, trot, none at speed 3;       (tuning)
-               gallop and trot at speed 5 (a subset of paper-ppo)
+               gallop and trot at speed 5 (subset of paper-ppo)
 energy-speed   PPO: none, gallop, trot at target speeds 1-6,     (pointed
                seeds 0-4 = 90 runs (25 shared with paper-ppo)    to)
 =============  ================================================  ==========

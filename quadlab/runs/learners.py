@@ -2,16 +2,16 @@
 
 Each learner module (:mod:`quadlab.runs.sac`, :mod:`quadlab.runs.ppo`) provides:
 
-====================  =====================================================================
-``POLICY_FILES``      the files of the final policy in a result folder
-``make_model(cfg)``   a new SB3 model with the run's settings, on its training environment(s)
-``current_policy(m)`` what to evaluate during training (has ``predict``)
-``save_policy(m, d)`` write the final policy into a result folder being assembled
-``load_policy(d)``    read it back (with PPO's observation normalisation)
-``save_state(m, d)``  what an exact resume needs besides ``model.zip`` (SAC: the replay
-                      buffer; PPO: the normalisation and every environment's state)
-``load_model(d, cfg)`` a model resumed from a checkpoint folder
-====================  =====================================================================
+======================  =====================================================================
+``POLICY_FILES``        the files of the final policy in a result folder
+``make_model(cfg)``     a new SB3 model with the run's settings, on its training environment(s)
+``current_policy(m)``   what to evaluate during training (has ``predict``)
+``save_policy(m, d)``   write the final policy into a result folder being assembled
+``load_policy(d)``      read it back (with PPO's observation normalisation)
+``save_state(m, d)``    what an exact resume needs besides ``model.zip`` (SAC: the replay
+                        buffer; PPO: the normalisation and every environment's state)
+``load_model(d, cfg)``  a model resumed from a checkpoint folder
+======================  =====================================================================
 """
 
 from __future__ import annotations

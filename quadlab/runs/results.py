@@ -2,19 +2,20 @@
 
 A run's folder ``<results>/<run_id>/`` holds:
 
-==================  ==========================================================================
-file                content
-==================  ==========================================================================
-``history.csv``     the evaluation history, one row per evaluation episode
-``policy.pt``       the final deterministic policy: SB3's SAC ``Actor`` (``Actor.load`` reads it),
-                    or for PPO its ``ActorCriticPolicy`` (``ActorCriticPolicy.load``)
-``normalization.npz`` PPO only: the observation statistics the policy was trained with
-``vecnormalize.pkl``  PPO only: the same statistics in SB3's own ``VecNormalize`` format
-``rollouts.npz``    recorded evaluation episodes of the final policy (speeds, controls, joint
-                    power, foot contacts and forces; see :class:`quadlab.measure.rollout.Rollout`)
-``manifest.json``   configuration, seed, quadlab version, git commit, package versions,
-                    observation layout, learner, status, timings and the SHA-256 of every file above
-==================  ==========================================================================
+=====================  ==========================================================================
+file                   content
+=====================  ==========================================================================
+``history.csv``        the evaluation history, one row per evaluation episode
+``policy.pt``          the final deterministic policy: SB3's SAC ``Actor`` (``Actor.load`` reads
+                       it), or for PPO its ``ActorCriticPolicy`` (``ActorCriticPolicy.load``)
+``normalization.npz``  PPO only: the observation statistics the policy was trained with
+``vecnormalize.pkl``   PPO only: the same statistics in SB3's own ``VecNormalize`` format
+``rollouts.npz``       recorded evaluation episodes of the final policy (speeds, controls, joint
+                       power, foot contacts and forces; see :class:`quadlab.measure.rollout.Rollout`)
+``manifest.json``      configuration, seed, quadlab version, git commit, package versions,
+                       observation layout, learner, status, timings and the SHA-256 of every
+                       file above
+=====================  ==========================================================================
 
 The folder is assembled under a temporary name and renamed when complete, so a folder with a
 run's id is always whole. :func:`verify_run` refuses a folder whose manifest does not match

@@ -41,13 +41,12 @@ MAX_GAIT_DELAY = 1000
 class GaitMap:
     """A linear map (plus optional delayed term) from actions to the 12 motor controls.
 
-    Args:
-        name: a label for tables and plots.
-        now: ``(12, action_dim)`` matrix applied to the current action.
-        delayed: ``(12, action_dim)`` matrix applied to the action ``delay`` steps ago, or
-            ``None``.
-        delay: delay in control steps (an integer from 0 to :data:`MAX_GAIT_DELAY`; ignored
-            without ``delayed``).
+    :param name: a label for tables and plots.
+    :param now: ``(12, action_dim)`` matrix applied to the current action.
+    :param delayed: ``(12, action_dim)`` matrix applied to the action ``delay`` steps ago, or
+        ``None``.
+    :param delay: delay in control steps (an integer from 0 to :data:`MAX_GAIT_DELAY`; ignored
+        without ``delayed``).
 
     Both matrices must be finite.
     """
@@ -177,7 +176,7 @@ def make_gait(name: str, delay: int | None = None) -> GaitMap:
     raise ValueError(f"unknown gait {name!r}; allowed: {list(GAITS)} or a GaitMap")
 
 
-#: Names accepted by :func:`make_gait` and by the environment's ``gait`` argument.
+#: Names accepted by :func:`~quadlab.sim.gaits.make_gait` and by the environment's ``gait`` argument.
 GAITS: tuple[str, ...] = ("none", "gallop", "trot", "gallop-12d", "trot-12d", "delayed-gallop")
 
 

@@ -111,18 +111,17 @@ def model_spec(
 ) -> mujoco.MjSpec:
     """Return an editable :class:`mujoco.MjSpec` of the quadruped with variations applied.
 
-    Args:
-        springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"`` (the damping
-            sets of the authors' released models; see :data:`SPRING_CONDITIONS`).
-        stiffness_scale: factor on every leg joint's stiffness, applied after ``springs``;
-            in ``[0, MAX_STIFFNESS_SCALE]`` (10), where the integrator is stable.
-        damping_scale: factor on every leg joint's damping, applied after ``springs``; in
-            ``[0, MAX_DAMPING_SCALE]`` (1000), where the motion stays physical.
-        joints: per-joint values that replace the above, keyed by a joint name
-            (``"lh_thigh"``), a joint kind for both sides (``"hind_thigh"``) or ``"all"``;
-            each value maps ``"stiffness"``, ``"damping"`` or ``"armature"`` to a number.
-        body_masses: new total mass in kg for named bodies (``"torso"`` includes head, tail
-            and ears, scaled together; a leg segment such as ``"lh_thigh"``).
+    :param springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"`` (the damping
+        sets of the authors' released models; see :data:`SPRING_CONDITIONS`).
+    :param stiffness_scale: factor on every leg joint's stiffness, applied after ``springs``;
+        in ``[0, MAX_STIFFNESS_SCALE]`` (10), where the integrator is stable.
+    :param damping_scale: factor on every leg joint's damping, applied after ``springs``; in
+        ``[0, MAX_DAMPING_SCALE]`` (1000), where the motion stays physical.
+    :param joints: per-joint values that replace the above, keyed by a joint name
+        (``"lh_thigh"``), a joint kind for both sides (``"hind_thigh"``) or ``"all"``;
+        each value maps ``"stiffness"``, ``"damping"`` or ``"armature"`` to a number.
+    :param body_masses: new total mass in kg for named bodies (``"torso"`` includes head, tail
+        and ears, scaled together; a leg segment such as ``"lh_thigh"``).
     """
     if springs not in SPRING_CONDITIONS:
         raise ValueError(f"unknown spring condition {springs!r}; allowed: {sorted(SPRING_CONDITIONS)}")

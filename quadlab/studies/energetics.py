@@ -89,7 +89,7 @@ def plot_energy_vs_distance(
     (left) and of equal cost of transport (right): a point further along a line is faster,
     not cheaper per metre.
 
-    ``per_run`` has one row per trained run (:func:`per_run_final`: ``condition, distance,
+    ``per_run`` has one row per trained run (:func:`~quadlab.analysis.tables.per_run_final`: ``condition, distance,
     energy_index, positive_work``), drawn as coloured dots per condition; ``yardsticks`` (e.g.
     :func:`open_loop_energy`: ``gait, distance, energy_index, positive_work``) as grey
     markers, one kind per ``gait``. Conditions are drawn in the order of ``labels`` (condition
@@ -138,7 +138,7 @@ def plot_energy_vs_distance(
                     (x_end, slope * x_end),
                     xytext=(-4, -2),
                     textcoords="offset points",
-                    fontsize="x-small",
+                    fontsize="small",
                     color="0.4",
                     ha="right",
                     va="top",
@@ -146,7 +146,7 @@ def plot_energy_vs_distance(
                 )
             ax.set_xlim(0, d_max)
             ax.set_ylim(0, y_max)
-        ax_index.legend(fontsize="x-small", loc="lower right")
+        ax_index.legend(fontsize="small", loc="lower right")
     else:
         for ax in (ax_index, ax_work):
             ax.text(0.5, 0.5, "nothing to draw", transform=ax.transAxes, ha="center", va="center", color="0.45")
@@ -155,8 +155,8 @@ def plot_energy_vs_distance(
     for ax in (ax_index, ax_work):
         ax.set_xlabel("distance in one episode, Eq. 2 (m)")
         ax.grid(alpha=0.3)
-    ax_index.set_title("paper's index; dashed: equal index per metre", fontsize="small")
-    ax_work.set_title("mechanical work; dashed: equal cost of transport", fontsize="small")
+    ax_index.set_title("paper's index; dashed: equal index per metre", fontsize="medium")
+    ax_work.set_title("mechanical work; dashed: equal cost of transport", fontsize="medium")
     if title:
         fig.suptitle(title)
     return fig

@@ -40,8 +40,9 @@ def demo_config(gait: str = "gallop", algo: str = "ppo", **overrides: Any) -> Ru
     Outside quick mode: :data:`DEMO_STEPS` steps of ``algo`` (PPO by default, the learner
     that learns a gait in minutes; ``"sac"`` gives the paper's learner, which needs far longer),
     one full-length evaluation episode every :data:`DEMO_EVAL_EVERY` steps, no checkpoints.
-    In quick mode: :meth:`RunConfig.quick` (seconds). ``overrides`` are applied first (in quick
-    mode the quick budgets then win, as with :func:`quadlab.runs.config.default_config`).
+    In quick mode: :meth:`RunConfig.quick <quadlab.runs.config.RunConfig.quick>` (seconds).
+    ``overrides`` are applied first (in quick mode the quick budgets then win, as with
+    :func:`quadlab.runs.config.default_config`).
     """
     if is_quick():
         return RunConfig(gait=gait, algo=algo, **overrides).quick()

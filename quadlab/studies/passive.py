@@ -4,19 +4,19 @@ The leg joints are torsional springs with dampers (:func:`quadlab.sim.model.join
 the unpowered body is a set of coupled, damped oscillators standing on a floor. This module
 measures that body in simulation:
 
-=============================  =========================================================
-function                       what it does
-=============================  =========================================================
-:func:`drop_test`              release the body from its start pose (torso at 0.7 m) with
-                               zero torque and record how it settles
-:func:`held_model`             the body with its torso fixed in the air (legs hang free)
-:func:`free_vibration`         deflect one joint, release it, record the decaying swing
-                               (torso held in the air, or standing on the floor)
+==============================  =========================================================
+function                        what it does
+==============================  =========================================================
+:func:`drop_test`               release the body from its start pose (torso at 0.7 m) with
+                                zero torque and record how it settles
+:func:`held_model`              the body with its torso fixed in the air (legs hang free)
+:func:`free_vibration`          deflect one joint, release it, record the decaying swing
+                                (torso held in the air, or standing on the floor)
 :func:`fit_damped_oscillation`  natural frequency and damping ratio of a decaying swing
-:func:`held_deflection`        quasi-static deflection of one joint under a constant
-                               motor command (torso held)
-:func:`forced_amplitude`       steady-state swing of a linear joint driven by a sine torque
-=============================  =========================================================
+:func:`held_deflection`         quasi-static deflection of one joint under a constant
+                                motor command (torso held)
+:func:`forced_amplitude`        steady-state swing of a linear joint driven by a sine torque
+==============================  =========================================================
 
 Every function takes the model variations of :func:`quadlab.sim.model.model_spec`
 (``springs``, ``stiffness_scale``, ``damping_scale``, ``joints``, ``body_masses``) as

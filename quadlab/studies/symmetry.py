@@ -44,7 +44,7 @@ class LeftRightRecord:
 
     @property
     def copy_error(self) -> np.ndarray:
-        """max over the six pairs of |q_left - q_right|: 0 when the right legs replicate the
+        """max over the six pairs of ``|q_left - q_right|``: 0 when the right legs replicate the
         left ones (what a copy of the torques, paper Eq. 4, aims at)."""
         return np.abs(self.left - self.right).max(axis=1)
 
@@ -63,7 +63,7 @@ class LeftRightRecord:
 
     @property
     def mirror_error(self) -> np.ndarray:
-        """max over the six pairs of |q_left + q_right|: 0 when the right legs are the left
+        """max over the six pairs of ``|q_left + q_right|``: 0 when the right legs are the left
         ones' mirror image (what a negation of the torques, Eq. 5, would aim at)."""
         return np.abs(self.left + self.right).max(axis=1)
 
