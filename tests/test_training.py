@@ -453,3 +453,28 @@ def test_git_commit_is_the_code_imported_not_a_later_checkout(monkeypatch):
 
     monkeypatch.setattr(provenance.subprocess, "run", no_git)
     assert provenance.git_commit() == at_import
+
+
+def test_history_evaluations_without_physics_rate_contacts_give_the_same_rows(one_run):
+    """The history's evaluations skip the physics-rate contacts (for speed); their rows must
+    be those of the full episodes, and the final rollouts must still have the contacts."""
+    from quadlab.measure.metrics import rollout_metrics
+    from quadlab.measure.rollout import run_episode
+    from quadlab.runs.config import EVAL_SEED_OFFSET, HISTORY_METRICS, make_env
+    from quadlab.runs.training import evaluate_policy_rows
+
+    cfg, folder, _, _ = one_run
+    policy = load_policy(folder)
+    env = make_env(cfg)
+    rows = evaluate_policy_rows(policy, env, cfg, 7, 1.5)
+    assert env.substep_contacts, "the environment's own setting is put back"
+    full_rows, rollouts = evaluate_policy_rows(policy, env, cfg, 7, 1.5, return_rollouts=True)
+    assert rows == full_rows
+    assert all(r.foot_contact_substeps is not None for r in rollouts)
+    for k, row in enumerate(rows):
+        r, _ = run_episode(policy, make_env(cfg), seed=EVAL_SEED_OFFSET + 1000 * cfg.seed + k)
+        m = rollout_metrics(r)
+        assert [row[name] for name in HISTORY_METRICS] == [m[name] for name in HISTORY_METRICS]
+    env.substep_contacts = False
+    r, _ = run_episode(policy, env, seed=1)
+    assert r.foot_contact_substeps is None and r.foot_force_substeps is None

@@ -136,7 +136,8 @@ def run_episode(
     """Roll ``policy`` out for one episode of ``env`` (a quadlab environment, wrapped or not).
 
     Returns the :class:`Rollout` and the rendered frames (empty unless ``render``; the env
-    must then have ``render_mode="rgb_array"``).
+    must then have ``render_mode="rgb_array"``). An environment with ``substep_contacts``
+    turned off gives a rollout without physics-rate contacts (those fields are None).
     """
     act = as_policy(policy)
     base = env.unwrapped
@@ -163,6 +164,7 @@ def run_episode(
         frames.append(env.render())
     unstable = False
     limit = max_steps if max_steps is not None else base.episode_steps
+    substeps = getattr(base, "substep_contacts", True)  # else the rollout has no physics-rate contacts (None)
     for _ in range(limit):
         obs, reward, terminated, truncated, info = env.step(act(obs))
         cols["velocity"].append(info["x_velocity"])
@@ -173,15 +175,18 @@ def run_episode(
         cols["joint_power"].append(info["joint_power"])
         cols["foot_contact"].append(info["foot_contact"])
         cols["foot_force"].append(info["foot_force"])
-        cols["foot_contact_substeps"].append(info["foot_contact_substeps"])
-        cols["foot_force_substeps"].append(info["foot_force_substeps"])
+        if substeps:
+            cols["foot_contact_substeps"].append(info["foot_contact_substeps"])
+            cols["foot_force_substeps"].append(info["foot_force_substeps"])
         cols["reward"].append(reward)
         if render:
             frames.append(env.render())
         if terminated or truncated:
             unstable = bool(info["unstable"])
             break
-    arrays = {k: np.asarray(v) for k, v in cols.items()}
+    arrays: dict[str, Any] = {k: np.asarray(v) for k, v in cols.items()}
+    if not substeps:
+        arrays["foot_contact_substeps"] = arrays["foot_force_substeps"] = None
     rollout = Rollout(
         **arrays,
         dt=base.dt,

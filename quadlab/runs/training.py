@@ -20,8 +20,8 @@ from __future__ import annotations
 import glob
 import shutil
 import time
-from collections.abc import Callable
-from contextlib import ExitStack
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -43,11 +43,22 @@ def evaluate_policy_rows(
 ):
     """Deterministic evaluation episodes: history rows (and the rollouts if asked). ``model``
     is anything with ``predict`` (for PPO: the policy with its normalisation,
-    :func:`quadlab.runs.ppo.current_policy`)."""
+    :func:`quadlab.runs.ppo.current_policy`).
+
+    Without rollouts to return, the episodes skip the physics-rate contacts (no history
+    column reads them; same trajectory, and a quarter less time per evaluation)."""
     rows, rollouts = [], []
-    for k in range(cfg.eval_episodes):
+    base: Any = env.unwrapped
+    substep_contacts = getattr(base, "substep_contacts", True)
+    base.substep_contacts = substep_contacts and return_rollouts
+    try:
+        episodes = [
+            run_episode(model, env, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed + k)[0] for k in range(cfg.eval_episodes)
+        ]
+    finally:
+        base.substep_contacts = substep_contacts
+    for k, r in enumerate(episodes):
         seed = EVAL_SEED_OFFSET + 1000 * cfg.seed + k
-        r, _ = run_episode(model, env, seed=seed)
         m = rollout_metrics(r)
         rows.append(
             {
@@ -210,6 +221,23 @@ def train_or_verify(
             remove_temporaries(results_dir, cfg.run_id)  # a failed write leaves no half folder
 
 
+@contextmanager
+def _unchecked_distributions() -> Iterator[None]:
+    """Turn off torch's argument checks of distributions (``validate_args``) while learning.
+
+    SB3 builds a ``Normal`` for every batch, and checking its mean and spread for NaN costs a
+    few per cent of a PPO run; the checks only raise, so the numbers are the same bits. A NaN
+    action still fails loudly, in the environment's own action check."""
+    import torch
+
+    before = torch.distributions.Distribution._validate_args
+    torch.distributions.Distribution.set_default_validate_args(False)
+    try:
+        yield
+    finally:
+        torch.distributions.Distribution.set_default_validate_args(before)
+
+
 def _train_claimed(
     cfg: RunConfig,
     final: Path,
@@ -237,13 +265,14 @@ def _train_claimed(
 
     remaining = cfg.total_steps - int(model.num_timesteps)
     if remaining > 0:
-        model.learn(
-            total_timesteps=remaining,
-            reset_num_timesteps=latest is None,
-            callback=_callback(
-                cfg, eval_env, history, checkpoints, clock, progress, position, segments, resumed_at, on_evaluation
-            ),
-        )
+        with _unchecked_distributions():
+            model.learn(
+                total_timesteps=remaining,
+                reset_num_timesteps=latest is None,
+                callback=_callback(
+                    cfg, eval_env, history, checkpoints, clock, progress, position, segments, resumed_at, on_evaluation
+                ),
+            )
     train_wall = clock["elapsed"]()
 
     steps = int(model.num_timesteps)  # PPO ends at a whole rollout, at or after total_steps
