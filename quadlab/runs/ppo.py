@@ -23,7 +23,7 @@ minibatches of 512, 10 epochs, GAE lambda 0.95, clip 0.2, no entropy bonus, init
   147 to 108 m late in training; final -1202), so 3e-4 stays;
 - twice the budget (4M steps) did not close the gap in return (gallop -782, no map -820;
   the first 2M steps are bit-identical to the 2M run), so 2M stays: it is the run that
-  finishes in about 10-12 minutes with two runs side by side on the 2-core machine.
+  finishes in 8-9 minutes alone on a core of the 2-core machine (README, Benchmarks).
 
 The observation statistics are part of the policy: a PPO result folder holds them beside the
 network (``normalization.npz``, plain arrays; and ``vecnormalize.pkl``, SB3's own format), and
