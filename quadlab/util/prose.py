@@ -26,17 +26,17 @@ def building_book() -> bool:
     return os.environ.get(_ENV, "").strip() == "1"
 
 
-def check_prose(ok: bool, sentence: str, found: str = "") -> bool:
+def check_prose(ok: bool, sentence: str, found: str = "") -> None:
     """Check that ``sentence``, as the text states it, still holds (``ok``).
 
     In the book build a failure raises :class:`ProseMismatch` naming the sentence; anywhere
-    else it prints a note and returns False, so a chapter re-run with other runs goes on.
+    else it prints a note, so a chapter re-run with other runs goes on. Returns nothing, so
+    that a cell ending with a check shows no output.
     """
     if ok:
-        return True
+        return
     detail = f"; the results give {found}" if found else ""
     message = f"the text says {sentence!r}, which these results do not bear out{detail}"
     if building_book():
         raise ProseMismatch(f"{message} (update the sentence or the results before building the book)")
     print(f"Note: {message}. The shipped runs agree with the text; yours may differ.")
-    return False
