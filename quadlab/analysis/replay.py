@@ -102,7 +102,7 @@ def replay_run(folder: str | Path) -> list[Rollout]:
     runs trained and evaluated with one torch thread (their manifests' ``torch_threads``);
     a caller that replays them sets the same (``torch.set_num_threads(1)``).
     """
-    from quadlab.runs.config import EVAL_SEED_OFFSET, RunConfig, make_env
+    from quadlab.runs.config import RunConfig, eval_seed, make_env
     from quadlab.runs.results import load_policy, verify_run
     from quadlab.runs.training import evaluate_policy_rows
 
@@ -117,7 +117,7 @@ def replay_run(folder: str | Path) -> list[Rollout]:
     policy = load_policy(folder)
     _, replayed = evaluate_policy_rows(policy, make_env(cfg), cfg, 0, 0.0, return_rollouts=True)
     for k, (new, old) in enumerate(zip(replayed, stored)):
-        seed = EVAL_SEED_OFFSET + 1000 * cfg.seed + k
+        seed = eval_seed(cfg.seed, k)
         problem = _differs(new, old)
         if problem is not None:
             raise ResultMismatch(
@@ -135,7 +135,7 @@ def write_physics_contacts(folder: str | Path, replayed: list[Rollout]) -> dict[
     between the two leaves a derived file that :func:`verify_physics_contacts` refuses (and
     :func:`replay_missing` writes again). Nothing the manifest checksums is touched.
     """
-    from quadlab.runs.config import EVAL_SEED_OFFSET, RunConfig
+    from quadlab.runs.config import RunConfig, eval_seed
     from quadlab.runs.provenance import git_commit, package_versions, quadlab_version, timestamp
     from quadlab.runs.results import verify_run
 
@@ -160,7 +160,7 @@ def write_physics_contacts(folder: str | Path, replayed: list[Rollout]) -> dict[
         "source_sha256": sha256(folder / "rollouts.npz"),
         "run_id": folder.name,
         "episodes": len(replayed),
-        "eval_seeds": [EVAL_SEED_OFFSET + 1000 * cfg.seed + k for k in range(len(replayed))],
+        "eval_seeds": [eval_seed(cfg.seed, k) for k in range(len(replayed))],
         "frame_skip": int(np.asarray(replayed[0].foot_contact_substeps).shape[1]),
         "quadlab_version": quadlab_version(),
         "git_commit": git_commit(),

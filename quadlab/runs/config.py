@@ -43,6 +43,12 @@ HISTORY_COLUMNS = ("timesteps", "wall_time", "episode", "eval_seed") + HISTORY_M
 #: Evaluation episodes use their own seeds, the same at every evaluation of a run.
 EVAL_SEED_OFFSET = 1_000_000
 
+
+def eval_seed(run_seed: int, episode: int) -> int:
+    """The seed of evaluation episode ``episode`` of a run with seed ``run_seed``."""
+    return EVAL_SEED_OFFSET + 1000 * int(run_seed) + int(episode)
+
+
 #: The learners: SAC (the paper's, :mod:`quadlab.runs.sac`) and PPO (the fast one,
 #: :mod:`quadlab.runs.ppo`).
 ALGOS: tuple[str, ...] = ("sac", "ppo")

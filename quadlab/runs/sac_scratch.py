@@ -31,7 +31,7 @@ four things:
 
 Every ``eval_every`` steps (and once before learning) the deterministic policy
 ``tanh(mu(s))`` runs ``eval_episodes`` episodes on a separate environment, with the seeds
-the library's runs use (:data:`~quadlab.runs.config.EVAL_SEED_OFFSET`), and :func:`train`
+the library's runs use (:func:`~quadlab.runs.config.eval_seed`), and :func:`train`
 returns one row per evaluation episode, in the columns of a run's history
 (:data:`~quadlab.runs.config.HISTORY_COLUMNS`) plus the mean losses, temperature and
 entropy since the previous evaluation. Everything random is drawn from generators seeded by
@@ -56,7 +56,7 @@ from torch.nn import functional as F
 
 from quadlab.measure.metrics import rollout_metrics
 from quadlab.measure.rollout import run_episode
-from quadlab.runs.config import EVAL_SEED_OFFSET, HISTORY_COLUMNS, HISTORY_METRICS, RunConfig, make_env
+from quadlab.runs.config import HISTORY_COLUMNS, HISTORY_METRICS, RunConfig, eval_seed, make_env
 from quadlab.util.validate import finite_number, integer
 
 #: The extra history columns: means over the gradient steps since the previous evaluation.
@@ -193,7 +193,7 @@ def evaluate(actor: Actor, env, args: Args, timesteps: int, wall_time: float) ->
     """History rows of ``eval_episodes`` deterministic episodes (the library's seeds)."""
     rows = []
     for k in range(args.eval_episodes):
-        seed = EVAL_SEED_OFFSET + 1000 * args.seed + k
+        seed = eval_seed(args.seed, k)
         metrics = rollout_metrics(run_episode(actor.act, env, seed=seed)[0])
         rows.append({"timesteps": timesteps, "wall_time": wall_time, "episode": k, "eval_seed": seed}
                     | {name: metrics[name] for name in HISTORY_METRICS})  # fmt: skip

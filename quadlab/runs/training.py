@@ -31,7 +31,7 @@ from quadlab.measure.metrics import rollout_metrics
 from quadlab.measure.rollout import run_episode
 from quadlab.runs import results
 from quadlab.runs.checkpoints import Checkpoints, default_cache_dir
-from quadlab.runs.config import EVAL_SEED_OFFSET, HISTORY_METRICS, RunConfig, make_env
+from quadlab.runs.config import HISTORY_METRICS, RunConfig, eval_seed, make_env
 from quadlab.runs.learners import learner
 from quadlab.runs.provenance import git_commit, timestamp
 from quadlab.sim.env import PlanarQuadrupedEnv
@@ -47,18 +47,16 @@ def evaluate_policy_rows(
 
     Without rollouts to return, the episodes skip the physics-rate contacts (no history
     column reads them; same trajectory, and a quarter less time per evaluation)."""
-    rows, rollouts = [], []
+    seeds = [eval_seed(cfg.seed, k) for k in range(cfg.eval_episodes)]
     base: Any = env.unwrapped
     substep_contacts = getattr(base, "substep_contacts", True)
     base.substep_contacts = substep_contacts and return_rollouts
     try:
-        episodes = [
-            run_episode(model, env, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed + k)[0] for k in range(cfg.eval_episodes)
-        ]
+        rollouts = [run_episode(model, env, seed=seed)[0] for seed in seeds]
     finally:
         base.substep_contacts = substep_contacts
-    for k, r in enumerate(episodes):
-        seed = EVAL_SEED_OFFSET + 1000 * cfg.seed + k
+    rows = []
+    for k, (seed, r) in enumerate(zip(seeds, rollouts)):
         m = rollout_metrics(r)
         rows.append(
             {
@@ -69,7 +67,6 @@ def evaluate_policy_rows(
                 **{name: m[name] for name in HISTORY_METRICS},
             }
         )
-        rollouts.append(r)
     return (rows, rollouts) if return_rollouts else rows
 
 
