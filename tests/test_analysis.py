@@ -413,9 +413,11 @@ def test_gait_claims_from_rollouts():
     # swap the patterns: gallop trots, trot bounds, none bounds cleanly -> no run has its gait
     swap = {"gallop-v3-default": TROT, "trot-v3-default": BOUND, "none-v3-default": BOUND}
     bad = {r: [fake_rollout(swap[c])] * 3 for r, c in run_ids.items() if c in swap}
-    gait = A.claims_table(h, bad).query("statistic == 'fraction of runs'")
+    with pytest.warns(UserWarning, match="do not move left and right in phase"):
+        gait = A.claims_table(h, bad).query("statistic == 'fraction of runs'")
     assert (gait["effect"] == 0.0).all() and (gait["hits"] == 0).all()
-    assert gait["verdict"].tolist() == ["by construction", "not resolved", "not resolved"]
+    # a gallop-map run out of phase breaks the construction: flagged, never "by construction"
+    assert gait["verdict"].tolist() == ["not resolved", "not resolved", "not resolved"]
     # rollouts=None leaves the gait rows out
     assert "fraction of runs" not in set(A.claims_table(h, None)["statistic"])
 

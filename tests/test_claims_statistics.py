@@ -316,7 +316,7 @@ def test_overlapping_groups_and_groups_without_spread_are_not_resolved(paper_lik
 def test_the_gallop_maps_gait_is_by_construction_and_out_of_the_holm_family(paper_like):
     _, claims = paper_like
     gait = claims[claims["test"] == "binomial"].set_index("claim")
-    gallop = gait.loc["gallop specification gives a bound (or pronk)"]
+    gallop = gait.loc["gallop specification moves left and right in phase"]
     assert gallop["verdict"] == "by construction" and math.isnan(gallop["p_holm"])
     assert gallop["effect"] == 1.0 and gallop["hits"] == 3 and gallop["p"] == pytest.approx(0.25)
     trot = gait.loc["trot specification gives a trot-like gait"]
@@ -325,6 +325,29 @@ def test_the_gallop_maps_gait_is_by_construction_and_out_of_the_holm_family(pape
     assert not family[claims["verdict"] == "by construction"].any()
     assert claims.loc[family, "p_holm"].tolist() == pytest.approx(S.holm(claims.loc[family, "p"]).tolist())
     assert family.sum() == claims["p"].notna().sum() - 1  # every tested row but the one by construction
+
+
+# The gallop map keeps each pair's feet together; here the hind pair steps twice per fore stride.
+HIND_TWICE = np.stack(
+    [(np.arange(120) % 10) < 5, (np.arange(120) % 10) < 5, (np.arange(120) % 5) < 2, (np.arange(120) % 5) < 2], axis=1
+)
+
+
+def test_the_gallop_row_counts_in_phase_runs_whatever_their_rhythm():
+    h = synthetic_history({"gallop-v3-default": seeds([100, 101, 102])})
+    labels = A.gait_labels(rollouts_for(h, {"gallop-v3-default": HIND_TWICE}))
+    assert set(labels["label"]) == {"mixed-frequency"} and labels["left_right_in_phase"].all()
+    claims = A.claims_table(h, rollouts_for(h, {"gallop-v3-default": HIND_TWICE}))
+    gallop = claims.set_index("claim").loc["gallop specification moves left and right in phase"]
+    assert (gallop["hits"], gallop["n_a"], gallop["verdict"]) == (3, 3, "by construction")
+
+
+def test_a_gallop_run_out_of_phase_is_flagged_and_not_called_by_construction():
+    h = synthetic_history({"gallop-v3-default": seeds([100, 101, 102])})
+    with pytest.warns(UserWarning, match="do not move left and right in phase"):
+        claims = A.claims_table(h, rollouts_for(h, {"gallop-v3-default": TROT}))
+    gallop = claims.set_index("claim").loc["gallop specification moves left and right in phase"]
+    assert (gallop["hits"], gallop["verdict"]) == (0, "not resolved") and math.isnan(gallop["p_holm"])
 
 
 def test_conditions_without_runs_give_no_data(paper_like):
@@ -346,7 +369,7 @@ def test_gait_rows_with_ten_runs_are_resolved_both_ways():
     assert trot["hits"] == 10 and trot["p"] == pytest.approx(2 / 1024)
     assert trot["p_holm"] == pytest.approx(2 * 2 / 1024)  # the family: these two rows (the rest: no spread)
     assert (trot["verdict"], none["verdict"]) == ("supported", "supported")
-    assert gait.loc["gallop specification gives a bound (or pronk)", "verdict"] == "no data"
+    assert gait.loc["gallop specification moves left and right in phase", "verdict"] == "no data"
     bad = A.claims_table(h, rollouts_for(h, {"trot-v3-default": BOUND, "none-v3-default": TROT}))
     gait = bad[bad["test"] == "binomial"]
     assert gait["verdict"].tolist() == ["no data", "contradicted", "contradicted"]
@@ -448,7 +471,7 @@ def test_claims_command_prints_every_column_as_csv(two_runs, capsys):
     auc = by_claim[("gallop specification speeds up learning (AUC)", "distance")]
     assert (auc["n_a"], auc["n_b"], auc["p"], auc["verdict"]) == ("1", "1", "", "not resolved")  # one run each
     assert float(auc["effect"]) != 0
-    gallop = by_claim[("gallop specification gives a bound (or pronk)", "gait label")]
+    gallop = by_claim[("gallop specification moves left and right in phase", "gait label")]
     assert gallop["verdict"] == "by construction" and gallop["n_b"] == ""
     assert {r["verdict"] for r in table} <= set(A.VERDICTS)
 

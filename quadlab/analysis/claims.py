@@ -26,13 +26,15 @@ This module carries out the committed analysis plan, ``book/analysis_plan.md``:
 * **Verdicts** (:func:`verdict`): "supported" when ``p_holm`` < 0.05 and the effect lies on
   the side the paper claims, "contradicted" when ``p_holm`` < 0.05 and it lies on the other
   side, "not resolved" otherwise (also when a group has fewer than 2 runs, or neither group
-  any spread: then there is no test), "by construction" for the gallop map's gait, "no data" when
-  a condition the row compares has no finished run.
+  any spread: then there is no test), "by construction" for the gallop map's left-right phase
+  (a warning, and "not resolved", if a gallop-map run is not in phase), "no data" when a
+  condition the row compares has no finished run.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
@@ -52,12 +54,12 @@ if TYPE_CHECKING:
 
 #: Gait labels that count as one clean, left-right symmetric gait.
 CLEAN_SYMMETRIC_GAITS: frozenset[str] = frozenset({"bound", "pronk", "trot-like"})
-#: The intended gait labels of each gait specification (a copy of the left torques in a
-#: planar body is kinematically a bound, or a pronk if fore and hind legs move together).
-INTENDED_GAITS: dict[str, frozenset[str]] = {
-    "gallop": frozenset({"bound", "pronk"}),
-    "trot": frozenset({"trot-like"}),
-}
+#: The intended gait labels of the trot specification. The gallop map's row asks only that
+#: left and right move in phase (:data:`IN_PHASE`): a copy of the left torques in a planar
+#: body guarantees that, not a bound or pronk (its pairs may step at different rates).
+INTENDED_GAITS: dict[str, frozenset[str]] = {"trot": frozenset({"trot-like"})}
+#: The modal "label" of a gallop-map run whose left and right feet land together.
+IN_PHASE = "in phase"
 #: The verdict words of the plan.
 SUPPORTED, CONTRADICTED, NOT_RESOLVED = "supported", "contradicted", "not resolved"
 BY_CONSTRUCTION, NO_DATA = "by construction", "no data"
@@ -257,19 +259,27 @@ def _condition_of(run_id: str, history: pd.DataFrame) -> str:
 
 
 def _gait_rows(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]]) -> list[dict[str, Any]]:
-    modal = modal_labels(gait_labels(rollouts))
-    modal["condition"] = [_condition_of(r, history) for r in modal["run_id"]]
+    labels = gait_labels(rollouts)
+    modal = modal_labels(labels)
+    # The gallop map's row asks only what the copy guarantees: left and right in phase. Which
+    # in-phase rhythm comes out (bound, pronk, pairs at different rates) is the learner's.
+    phase = labels.assign(label=np.where(labels["left_right_in_phase"], IN_PHASE, "not in phase"))
+    modal_phase = modal_labels(phase[["run_id", "episode", "label"]]) if len(labels) else modal
+    for frame in (modal, modal_phase):
+        frame["condition"] = [_condition_of(r, history) for r in frame["run_id"]]
     specs = [
         (
-            "gallop specification gives a bound (or pronk)",
+            "gallop specification moves left and right in phase",
             "gallop-v3-default",
-            lambda lab: lab in INTENDED_GAITS["gallop"],
-            "bound or pronk",
+            modal_phase,
+            lambda lab: lab == IN_PHASE,
+            "left and right feet in phase",
             True,
         ),
         (
             "trot specification gives a trot-like gait",
             "trot-v3-default",
+            modal,
             lambda lab: lab in INTENDED_GAITS["trot"],
             "trot-like",
             False,
@@ -277,16 +287,27 @@ def _gait_rows(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]])
         (
             "no specification gives no single clean symmetric gait",
             "none-v3-default",
+            modal,
             lambda lab: lab not in CLEAN_SYMMETRIC_GAITS,
             "not bound/pronk/trot-like",
             False,
         ),
     ]
     rows = []
-    for claim, condition, is_hit, what, by_construction in specs:
-        g = modal[modal["condition"] == condition]
+    for claim, condition, table, is_hit, what, by_construction in specs:
+        g = table[table["condition"] == condition]
         hits = int(sum(is_hit(lab) for lab in g["label"]))
         b = binomial_test(hits, len(g), 0.5)
+        named = None
+        if by_construction and len(g):
+            if hits < len(g):  # the copy failed somewhere: a bug to see, not a verdict to print
+                missed = sorted(g.loc[[not is_hit(lab) for lab in g["label"]], "run_id"])
+                warnings.warn(
+                    f"gallop-map runs {missed} do not move left and right in phase, which the map "
+                    "guarantees; the row is 'not resolved' until the cause is found",
+                    stacklevel=3,
+                )
+            named = BY_CONSTRUCTION if hits == len(g) else NOT_RESOLVED
         rows.append(
             _row(
                 claim,
@@ -304,7 +325,7 @@ def _gait_rows(history: pd.DataFrame, rollouts: Mapping[str, Sequence[Rollout]])
                 n_a=len(g),
                 n_b=pd.NA,
                 hits=hits,
-                verdict=BY_CONSTRUCTION if (by_construction and len(g)) else None,
+                verdict=named,
             )
         )
     return rows
@@ -374,8 +395,9 @@ def claims_table(
        learning curve), spec - none (+); steps to 90 % of the run's final distance, none - spec
        (+). A run whose smoothed curve never gets to 90 % has no steps value and is left out.
     2. Specification imposes the intended gait (Fig. 3), with ``rollouts`` only: the gallop
-       map's runs are bounds or pronks by construction (it copies the left legs' commands to
-       the right legs, so left and right move in phase; the row is shown, not tested); the
+       map's runs move left and right in phase by construction (it copies the left legs'
+       commands to the right legs; the row is shown, not tested, and which in-phase rhythm
+       comes out, bound, pronk or pairs at different rates, is left to the gait table); the
        trot map's runs are "trot-like"; with no specification, most runs are NOT one clean
        symmetric gait (bound, pronk or trot-like).
     3. Final distance at v3 (Fig. 4): trot - gallop (+).

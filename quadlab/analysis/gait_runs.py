@@ -124,15 +124,20 @@ def gait_table(
 def gait_labels(rollouts: Mapping[str, Sequence[Rollout]]) -> pd.DataFrame:
     """One row per run and final evaluation episode: ``run_id, episode, label`` (the label of
     :func:`quadlab.measure.metrics.episode_record`, i.e. of the whole episode), its
-    ``gallop_kind`` ("" unless a gallop) and the ``contact_rate`` it was labelled at."""
+    ``gallop_kind`` ("" unless a gallop), ``left_right_in_phase`` (both pairs' left and right
+    feet land together, :func:`quadlab.measure.gait_analysis.left_right_in_phase`) and the
+    ``contact_rate`` it was labelled at."""
+    from quadlab.measure.gait_analysis import left_right_in_phase
     from quadlab.measure.metrics import episode_record
 
     rows = []
     for run_id, rs in rollouts.items():
         for k, r in enumerate(rs):
             rec = episode_record(r)
-            rows.append([run_id, k, rec["label"], rec["gallop_kind"], rec["contact_rate"]])
-    return pd.DataFrame(rows, columns=["run_id", "episode", "label", "gallop_kind", "contact_rate"])
+            in_phase = left_right_in_phase(rec["lag_fore_lr"], rec["lag_hind_lr"])
+            rows.append([run_id, k, rec["label"], rec["gallop_kind"], in_phase, rec["contact_rate"]])
+    columns = ["run_id", "episode", "label", "gallop_kind", "left_right_in_phase", "contact_rate"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def modal_labels(labels: pd.DataFrame) -> pd.DataFrame:

@@ -438,6 +438,19 @@ def classify_gait(
     return "unclassified"
 
 
+def left_right_in_phase(lag_fore_lr: float, lag_hind_lr: float, tol: float = 0.1) -> bool:
+    """Whether the left and right feet of both pairs land together: ``d(lag, 0) <= tol`` for
+    the fore and the hind pair's left-right lag (False when either lag is NaN). The gallop
+    map makes this true by construction whatever the pairs' rhythm (bound, pronk or a pattern
+    whose pairs step at different rates), which is what the claims table's row for the
+    gallop map checks."""
+    tol = _check_tol(tol)
+    lags = (lag_fore_lr, lag_hind_lr)
+    if any(lag is None or not math.isfinite(float(lag)) for lag in lags):
+        return False
+    return all(circular_distance(float(lag), 0.0) <= tol for lag in lags)
+
+
 def gallop_kind(lag_fore_lr: float, lag_hind_lr: float) -> str:
     """ "transverse" or "rotary": the footfall order of a gallop, from its left-right lags.
 
