@@ -41,6 +41,8 @@ def test_load_experiment_with_no_finished_run(tmp_path, monkeypatch):
     assert seeds["total"].tolist() == [3, 3, 3] and seeds["finished"].tolist() == [0, 0, 0]
     assert set(e.status()["state"]) == {"missing"}
     assert e.timings().empty
+    with pytest.raises(ValueError, match="'gait-spec' has no finished run with a measured training time"):
+        e.training_cost()
     assert e.first_rollouts({"gallop-v3-default": "gallop"}) == {}
     assert tables.convergence_table(e.history).empty
 
@@ -68,6 +70,11 @@ def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(tmp_
     assert list(first) == ["trot (seed 0)", "gallop (seed 0)"]
     timings = e.timings()
     assert len(timings) == 2 and (timings["train_minutes"] > 0).all() and (timings["steps_per_s"] > 0).all()
+    cost = e.training_cost()
+    assert (cost.n_runs, cost.n_total) == (2, 9) and cost.steps_per_s == timings["steps_per_s"].median()
+    assert cost.core_hours == pytest.approx(timings["train_minutes"].sum() / 60)
+    assert cost.grid_core_hours == pytest.approx(9 * timings["train_minutes"].median() / 60)
+    assert cost.summary().startswith("2 of 9 runs finished; each took ")
     assert e.status().set_index("condition")["state"].value_counts().to_dict() == {"missing": 7, "done": 2}
 
     clip = clips.gait_clip("gallop", e, seconds=0.5, warmup=0.1, size=(64, 48))

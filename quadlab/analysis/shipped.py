@@ -53,6 +53,33 @@ def results_root(start: str | Path | None = None) -> Path:
     return here / "results"
 
 
+@dataclass(frozen=True)
+class TrainingCost:
+    """What training the finished runs of one experiment cost, from their manifests
+    (:meth:`ExperimentResults.training_cost`): ``n_runs`` finished of ``n_total``,
+    ``minutes_min``, ``minutes_median``, ``minutes_max`` per run, the median ``steps_per_s``,
+    ``core_hours`` spent on the finished runs and ``grid_core_hours``, the whole grid at the
+    median run's time."""
+
+    experiment: str
+    n_runs: int
+    n_total: int
+    minutes_min: float
+    minutes_median: float
+    minutes_max: float
+    steps_per_s: float
+    core_hours: float
+    grid_core_hours: float
+
+    def summary(self) -> str:
+        """One line: runs, minutes per run, steps/s and core-hours."""
+        return (
+            f"{self.n_runs} of {self.n_total} runs finished; each took {self.minutes_min:.0f} to "
+            f"{self.minutes_max:.0f} minutes (median {self.minutes_median:.0f}), median "
+            f"{self.steps_per_s:.0f} steps/s, {self.core_hours:.0f} core-hours in all"
+        )
+
+
 @dataclass
 class ExperimentResults:
     """The finished runs of one experiment, as :func:`load_experiment` found them.
@@ -128,6 +155,29 @@ class ExperimentResults:
                 }
             )
         return pd.DataFrame(rows, columns=["condition", "seed", "train_minutes", "steps_per_s", "torch_threads"])
+
+    def training_cost(self) -> TrainingCost:
+        """The measured cost of the finished runs (:class:`TrainingCost`). Raises ValueError
+        naming the experiment when no finished run has a training time to measure, so that no
+        chapter prints a cost it did not measure."""
+        t = self.timings().dropna(subset=["train_minutes", "steps_per_s"])
+        if t.empty:
+            raise ValueError(
+                f"experiment {self.name!r} has no finished run with a measured training time "
+                f"({self.n_finished} of {self.n_total} finished); `quadlab sweep {self.name}` makes them"
+            )
+        minutes = t["train_minutes"]
+        return TrainingCost(
+            experiment=self.name,
+            n_runs=len(t),
+            n_total=self.n_total,
+            minutes_min=float(minutes.min()),
+            minutes_median=float(minutes.median()),
+            minutes_max=float(minutes.max()),
+            steps_per_s=float(t["steps_per_s"].median()),
+            core_hours=float(minutes.sum() / 60),
+            grid_core_hours=float(self.n_total * minutes.median() / 60),
+        )
 
     def status(self, cache_dir: str | Path | None = None) -> pd.DataFrame:
         """The state of every run (``done``, ``partial`` or ``missing``), as
