@@ -219,3 +219,39 @@ def test_learners_side_by_side_lines_up_claims_and_says_where_verdicts_differ():
     assert only_sac.loc[("x", "distance"), "PPO verdict"] == "no data"
     with pytest.raises(ValueError, match="at least one"):
         tables.learners_side_by_side({})
+
+
+def _claims_rows(*rows):
+    columns = ["claim", "metric", "comparison", "effect", "null", "p", "p_holm", "n_a", "n_b", "verdict"]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def test_learner_differences_name_different_verdicts_and_opposite_directions():
+    sac = _claims_rows(
+        ("faster", "distance", "a - b", -30.0, 0.0, 0.01, 0.3, 3, 3, "not resolved"),
+        ("farther", "distance", "a - b", 5.0, 0.0, 0.001, 0.01, 3, 3, "supported"),
+        ("cheaper", "energy_index", "a - b", -5.0, 0.0, 0.2, 1.0, 3, 3, "not resolved"),
+        ("missing", "distance", "a - b", float("nan"), 0.0, float("nan"), float("nan"), 0, 3, "no data"),
+    )
+    ppo = _claims_rows(
+        ("faster", "distance", "a - b", 20.0, 0.0, 0.2, 1.0, 10, 10, "not resolved"),
+        ("farther", "distance", "a - b", 4.0, 0.0, 0.04, 0.2, 10, 10, "not resolved"),
+        ("cheaper", "energy_index", "a - b", 6.0, 0.0, 0.3, 1.0, 10, 10, "not resolved"),
+        ("missing", "distance", "a - b", 1.0, 0.0, 0.5, 1.0, 10, 10, "not resolved"),
+    )
+    lines = tables.describe_learner_differences({"SAC": sac, "PPO": ppo})
+    assert len(lines) == 2  # "cheaper": opposite sides but no p below 0.05; "missing": no data for SAC
+    assert lines[0].startswith("faster (distance; a - b): SAC -30 (p 0.01, Holm p 0.3, 3 and 3 runs: not resolved)")
+    assert lines[0].endswith("opposite directions, neither resolved after the correction.")
+    assert "farther" in lines[1] and lines[1].endswith("different verdicts.")
+
+
+def test_learners_that_agree_get_one_sentence_saying_so():
+    same = _claims_rows(("faster", "distance", "a - b", 3.0, 0.0, 0.01, 0.3, 3, 3, "not resolved"))
+    lines = tables.describe_learner_differences({"SAC": same, "PPO": same})
+    assert lines == [
+        "SAC and PPO agree on every row with data: the same verdict everywhere, and no effects "
+        "on opposite sides with an uncorrected p below 0.05."
+    ]
+    with pytest.raises(ValueError, match="at least two learners, got 1"):
+        tables.describe_learner_differences({"SAC": same})

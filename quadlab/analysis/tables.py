@@ -318,6 +318,48 @@ def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -
     return side
 
 
+def describe_learner_differences(claims: Mapping[str, pd.DataFrame], alpha: float = 0.05) -> list[str]:
+    """Where learners part, in words: one sentence per claim and measure (rows of
+    :func:`claims_table` tables, learner name -> table) on which either their verdicts differ,
+    or no learner resolves the row but their effects lie on opposite sides of the null and at
+    least one has an uncorrected ``p`` below ``alpha`` (a direction the runs point in, not a
+    finding). Rows without data in some learner's table are skipped. When no row qualifies the
+    list is one sentence saying so, so a chapter can show the answer whatever the runs say."""
+    if len(claims) < 2:
+        raise ValueError(f"need the claims tables of at least two learners, got {len(claims)}")
+    keys = ["claim", "metric"]
+    tables = {name: table.set_index(keys) for name, table in claims.items()}
+    order = list(dict.fromkeys(k for table in claims.values() for k in zip(table["claim"], table["metric"])))
+    lines = []
+    for key in order:
+        rows = {name: table.loc[key] for name, table in tables.items() if key in table.index}
+        if len(rows) < len(tables) or any(r["verdict"] == "no data" for r in rows.values()):
+            continue
+        verdicts = {r["verdict"] for r in rows.values()}
+        sides = {int(np.sign(r["effect"] - r["null"])) for r in rows.values() if math.isfinite(r["effect"])}
+        pointed = any(math.isfinite(r["p"]) and r["p"] < alpha for r in rows.values())
+        if len(verdicts) > 1:
+            why = "different verdicts"
+        elif verdicts == {"not resolved"} and sides >= {1, -1} and pointed:
+            why = "opposite directions, neither resolved after the correction"
+        else:
+            continue
+        parts = [
+            f"{name} {_number(r['effect'])} (p {_number(r['p'])}, Holm p {_number(r['p_holm'])}, "
+            f"{r['n_a']}{'' if pd.isna(r['n_b']) else ' and ' + str(r['n_b'])} runs: {r['verdict']})"
+            for name, r in rows.items()
+        ]
+        comparison = next(iter(rows.values()))["comparison"]
+        lines.append(f"{key[0]} ({key[1]}; {comparison}): {' against '.join(parts)}; {why}.")
+    if not lines:
+        names = " and ".join(claims)
+        lines.append(
+            f"{names} agree on every row with data: the same verdict everywhere, and no effects "
+            f"on opposite sides with an uncorrected p below {alpha:g}."
+        )
+    return lines
+
+
 # --------------------------------------------------------------------------- settings and the body
 
 
