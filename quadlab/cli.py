@@ -279,11 +279,12 @@ def _dispatch(args) -> int:
         return 0
     if args.command == "sweep":
         from quadlab.runs.provenance import timestamp
-        from quadlab.runs.sweep import sweep
+        from quadlab.runs.sweep import pending_runs, sweep, sweep_summary
 
         # Time-stamped lines, so the sweep's log also gives its wall time across restarts.
         configs = _configs(args)
         print(f"{timestamp()} {args.experiment}: {len(configs)} runs -> {args.results}", flush=True)
+        already = len(configs) - len(pending_runs(configs, args.results))
         done = sweep(
             configs,
             args.results,
@@ -296,7 +297,8 @@ def _dispatch(args) -> int:
                 f"{timestamp()} done {m['run_id']} in {m['timings']['train_wall_s']:.0f} s", flush=True
             ),
         )
-        print(f"{timestamp()} {len(done)} runs trained, {len(configs) - len(done)} were already complete", flush=True)
+        left = len(pending_runs(configs, args.results))
+        print(f"{timestamp()} {sweep_summary(len(configs), already, len(done), left)}", flush=True)
         return 0
     if args.command == "status":
         import pandas as pd

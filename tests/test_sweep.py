@@ -13,7 +13,7 @@ from helpers import sweep_command
 
 from quadlab.runs.config import RunConfig
 from quadlab.runs.results import verify_run
-from quadlab.runs.sweep import sweep
+from quadlab.runs.sweep import sweep, sweep_summary
 from quadlab.runs.training import train_run
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -132,6 +132,10 @@ def test_two_sweeps_of_one_grid_at_once_train_each_run_once(tmp_path):
     configs = experiment_configs(str(grid), quick=True)
     assert len(configs) == 2
     trained = " ".join(out for out, _ in outputs)
+    # Neither run was complete when either sweep started; one that ends first may see the other
+    # still training (not "already complete", as the summary once said).
+    for out, _ in outputs:
+        assert "runs trained, 0 were already complete" in out.strip().splitlines()[-1], out
     for cfg in configs:
         verify_run(results / cfg.run_id)
         assert trained.count(f"done {cfg.run_id} ") == 1, trained
@@ -247,3 +251,13 @@ def test_the_ray_backend_names_every_failure_too(tmp_path):
     with pytest.raises(Exception) as info:
         sweep([*bad, good], results, cache, backend="ray", progress=False)
     _check_failures(info.value, good, bad, results)
+
+
+def test_the_sweep_summary_tells_trained_complete_and_other_processes_runs_apart():
+    assert sweep_summary(5, 2, 3, 0) == "3 runs trained, 2 were already complete"
+    assert sweep_summary(5, 1, 2, 1) == (
+        "2 runs trained, 1 were already complete, 1 finished by another process meanwhile, "
+        "1 still without a result (another process is training them)"
+    )
+    with pytest.raises(ValueError, match="do not add up: total 2, already 2, trained 1, left 0"):
+        sweep_summary(2, 2, 1, 0)

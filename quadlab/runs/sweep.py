@@ -146,6 +146,21 @@ def pending_runs(configs: list[RunConfig], results_dir: str | Path) -> list[RunC
     return todo
 
 
+def sweep_summary(total: int, already: int, trained: int, left: int) -> str:
+    """The last line of a sweep: of ``total`` runs, how many it ``trained``, how many were
+    ``already`` complete when it started, how many another process finished meanwhile (the
+    rest), and how many are ``left`` without a result (another process still trains them)."""
+    others = total - already - trained - left
+    if min(already, trained, left, others) < 0:
+        raise ValueError(f"run counts do not add up: total {total}, already {already}, trained {trained}, left {left}")
+    parts = [f"{trained} runs trained", f"{already} were already complete"]
+    if others:
+        parts.append(f"{others} finished by another process meanwhile")
+    if left:
+        parts.append(f"{left} still without a result (another process is training them)")
+    return ", ".join(parts)
+
+
 def default_workers() -> int:
     """Runs at a time when none is asked for: one single-threaded process per core."""
     return os.cpu_count() or 1
