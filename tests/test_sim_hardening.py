@@ -34,16 +34,20 @@ def rollout(env: PlanarQuadrupedEnv, steps: int, policy: str = "random", seed: i
 # -- 1a. finite but impossible motion is flagged ---------------------------------------------
 
 
-@pytest.mark.parametrize(
-    "joints",
-    [
-        {"all": {"damping": 6e6}},  # implicit damping far beyond the integrator: the torso shoots off
-        {"lh_foot": {"stiffness": 5e3}},  # a spring too stiff for the 0.01 s step: it rings up over steps
-    ],
-    ids=["huge-damping", "stiff-foot-spring"],
-)
-def test_implausible_speeds_end_the_episode_as_unstable(joints):
-    env = PlanarQuadrupedEnv(gait="none", joints=joints)
+def _huge_damping(model):  # implicit damping far beyond the integrator: the torso shoots off
+    model.dof_damping[3:] = 6e6
+
+
+def _stiff_foot_spring(model):  # a spring too stiff for the 0.01 s step: it rings up over steps
+    model.jnt_stiffness[model.joint("lh_foot").id] = 5e3
+
+
+@pytest.mark.parametrize("edit", [_huge_damping, _stiff_foot_spring], ids=["huge-damping", "stiff-foot-spring"])
+def test_implausible_speeds_end_the_episode_as_unstable(edit):
+    # model_spec refuses such values (the next test); edited into the compiled model, they
+    # are what the runtime check is for
+    env = PlanarQuadrupedEnv(gait="none")
+    edit(env.model)
     steps = list(rollout(env, 200))
     info, terminated, _ = steps[-1]
     assert terminated and info["unstable"] and info["x_velocity"] == 0.0
@@ -53,6 +57,18 @@ def test_implausible_speeds_end_the_episode_as_unstable(joints):
     assert np.all(np.abs(obs[14:]) <= SPEED_LIMIT)
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(12))
+
+
+@pytest.mark.parametrize(
+    ("joints", "message"),
+    [
+        ({"all": {"damping": 6e6}}, r"damping of lh_thigh \(from 'all'\) must be at most 6000 \(1000 x its released 6"),
+        ({"lh_foot": {"stiffness": 5e3}}, r"stiffness of lh_foot \(from 'lh_foot'\) must be at most 1200 \(10 x"),
+    ],
+)
+def test_per_joint_values_beyond_the_integrators_range_are_refused(joints, message):
+    with pytest.raises(ValueError, match=message):
+        PlanarQuadrupedEnv(gait="none", joints=joints)
 
 
 def test_an_impossible_velocity_set_by_hand_is_flagged_after_one_step():

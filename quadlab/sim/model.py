@@ -119,7 +119,9 @@ def model_spec(
         ``[0, MAX_DAMPING_SCALE]`` (1000), where the motion stays physical.
     :param joints: per-joint values that replace the above, keyed by a joint name
         (``"lh_thigh"``), a joint kind for both sides (``"hind_thigh"``) or ``"all"``;
-        each value maps ``"stiffness"``, ``"damping"`` or ``"armature"`` to a number.
+        each value maps ``"stiffness"``, ``"damping"`` or ``"armature"`` to a number
+        (at least 0; stiffness at most ``MAX_STIFFNESS_SCALE`` times the joint's released
+        stiffness, damping at most ``MAX_DAMPING_SCALE`` times its default damping).
     :param body_masses: new total mass in kg for named bodies (``"torso"`` includes head, tail
         and ears, scaled together; a leg segment such as ``"lh_thigh"``).
     """
@@ -136,6 +138,7 @@ def model_spec(
         joint.stiffness = _poly(joint.stiffness[0] * stiffness_scale)
         joint.damping = _poly(damping[_kind_of(name)] * damping_scale)
 
+    reference = mujoco.MjSpec.from_string(xml)  # the released values, for the per-joint bounds
     for key, values in (joints or {}).items():
         for name in _joints_for(key):
             joint = spec.joint(name)
@@ -143,6 +146,19 @@ def model_spec(
                 if prop not in JOINT_PROPERTIES:
                     raise ValueError(f"unknown joint property {prop!r} for {key!r}; allowed: {list(JOINT_PROPERTIES)}")
                 value = finite_number(f"{prop} of {key}", value, minimum=0)
+                if prop != "armature":  # the bounds of the scales, per joint (see their comment)
+                    base = (
+                        float(reference.joint(name).stiffness[0])
+                        if prop == "stiffness"
+                        else SPRING_CONDITIONS["default"][_kind_of(name)]
+                    )
+                    factor = MAX_STIFFNESS_SCALE if prop == "stiffness" else MAX_DAMPING_SCALE
+                    if value > factor * base:
+                        raise ValueError(
+                            f"{prop} of {name} (from {key!r}) must be at most {factor * base:g} "
+                            f"({factor:g} x its released {base:g}, the range the 0.01 s integrator "
+                            f"handles); got {value!r}"
+                        )
                 setattr(joint, prop, value if prop == "armature" else _poly(value))
 
     for body_name, mass in (body_masses or {}).items():
