@@ -419,6 +419,16 @@ def test_episode_record_labels_at_the_physics_rate_and_says_so():
     assert coarse["duty_LH"] == coarse_only.duty_factor["LH"] != fine["duty_LH"]
 
 
+def test_episode_records_froude_number_uses_the_standing_hip_height():
+    from quadlab.measure.body import standing_hip_height
+
+    r = two_to_one_rollout()
+    rec = episode_record(r)
+    assert rec["mean_speed"] > 0
+    assert rec["froude"] == pytest.approx(rec["mean_speed"] ** 2 / (9.81 * standing_hip_height()), rel=1e-3)
+    assert episode_record(r, hip_height=0.5)["froude"] == pytest.approx(rec["mean_speed"] ** 2 / (9.81 * 0.5), rel=1e-3)
+
+
 def test_rollout_contacts_refuses_inconsistent_records():
     r = two_to_one_rollout()
     bad = fake_rollout(r.foot_contact_substeps[:-1], r.foot_contact)

@@ -25,6 +25,7 @@ not reverse within the 0.05 s step.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -100,15 +101,25 @@ def rollout_metrics(r: Rollout) -> dict[str, float]:
     }
 
 
-def episode_record(r: Rollout) -> dict[str, Any]:
+@lru_cache(maxsize=1)
+def _default_hip_height() -> float:
+    from quadlab.measure.body import standing_hip_height
+
+    return standing_hip_height()
+
+
+def episode_record(r: Rollout, hip_height: float | None = None) -> dict[str, Any]:
     """Metrics plus gait analysis of one rollout, as one flat row.
 
     The gait is analysed from the contacts at the physics rate (0.01 s) when the rollout
     holds them, else at the control rate (:func:`~quadlab.measure.gait_analysis.rollout_contacts`);
-    ``contact_rate`` says which ("physics" or "control").
+    ``contact_rate`` says which ("physics" or "control"). The Froude number's ``hip_height``
+    (m) defaults to the standing hip height of the default body
+    (:func:`quadlab.measure.body.standing_hip_height`), the ``h`` the chapters and the
+    energy-speed curves use; pass the body's own for a heavier torso or other springs.
     """
     row: dict[str, Any] = rollout_metrics(r)
-    hip_height = float(np.mean(r.torso_height)) if r.steps else math.nan
+    hip_height = _default_hip_height() if hip_height is None else hip_height
     contacts, contact_dt, rate = rollout_contacts(r)
     gait = analyze_gait(contacts, contact_dt, speed=row["mean_speed"], hip_height=hip_height)
     row.update(gait.as_dict())
