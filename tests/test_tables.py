@@ -152,6 +152,18 @@ def test_describe_gait_labels_counts_final_episodes_per_condition():
         "none-v3-default: 3 gallop (3 final episodes of 1 run).",
     ]
     assert tables.describe_gait_labels(gaits.iloc[0:0]) == []
+    mixed = pd.DataFrame(
+        {
+            "run_id": ["g-a", "g-b", "g-c"],
+            "condition": ["gallop-v3-default"] * 3,
+            "labels": ["mixed-frequency, mixed-frequency", "mixed-frequency, pronk", "pronk, pronk"],
+            "majority": ["mixed-frequency", "mixed-frequency", "pronk"],
+            "frequency_ratio": [2.02, 1.48, 1.0],
+        }
+    )
+    assert tables.describe_gait_labels(mixed) == [
+        "gallop-v3-default: 3 mixed-frequency (hind/fore stride rate 1.5 to 2.0), 3 pronk (6 final episodes of 3 runs)."
+    ]
     with pytest.raises(ValueError, match="labels"):
         tables.describe_gait_labels(gaits.drop(columns="labels"))
 

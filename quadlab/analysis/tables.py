@@ -219,9 +219,24 @@ def describe_claims(claims: pd.DataFrame) -> list[str]:
     return lines
 
 
+def _ratio_note(gaits: pd.DataFrame, label: str) -> str:
+    """ " (hind/fore stride rate 1.9 to 2.1)" for the mixed-frequency runs of ``gaits``, else ""."""
+    if label != "mixed-frequency" or not {"majority", "frequency_ratio"} <= set(gaits.columns):
+        return ""
+    ratios = gaits.loc[gaits["majority"] == label, "frequency_ratio"].dropna()
+    if ratios.empty:
+        return ""
+    lo, hi = float(ratios.min()), float(ratios.max())
+    span = f"{lo:.1f}" if round(lo, 1) == round(hi, 1) else f"{lo:.1f} to {hi:.1f}"
+    return f" (hind/fore stride rate {span})"
+
+
 def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
     """One sentence per condition of :func:`quadlab.analysis.gait_table`: how many final
-    episodes, over how many runs, carry each gait label, most common first (ties by name)."""
+    episodes, over how many runs, carry each gait label, most common first (ties by name).
+    With the table's ``majority`` and ``frequency_ratio`` columns, a "mixed-frequency" label
+    also gives the hind pair's stride rate over the fore pair's, the range over the runs whose
+    majority label it is (2.0: the hind feet step twice per fore stride)."""
     missing = {"condition", "run_id", "labels"} - set(gaits.columns)
     if missing:
         raise ValueError(
@@ -233,7 +248,7 @@ def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
         counts = pd.Series(labels, dtype=str).value_counts()
         ordered = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
         runs = g["run_id"].nunique()
-        parts = ", ".join(f"{n} {label}" for label, n in ordered)
+        parts = ", ".join(f"{n} {label}{_ratio_note(g, label)}" for label, n in ordered)
         lines.append(f"{condition}: {parts} ({len(labels)} final episodes of {runs} run{'s' if runs != 1 else ''}).")
     return lines
 
