@@ -267,3 +267,22 @@ def test_learners_that_agree_get_one_sentence_saying_so():
     ]
     with pytest.raises(ValueError, match="at least two learners, got 1"):
         tables.describe_learner_differences({"SAC": same})
+
+
+def test_lagging_runs_are_those_far_below_their_conditions_median():
+    def by_seed(values):
+        return lambda t, seed: np.full_like(t, values[seed])
+
+    h = make_history(
+        {"gallop-v3-default": by_seed([100.0, 104.0, 30.0]), "trot-v3-default": by_seed([60.0, 50.0, 58.0])}
+    )
+    low = tables.lagging_runs(h)
+    assert low["run_id"].tolist() == ["gallop-v3-default-s2-00000000"]
+    assert low["share"].iloc[0] == pytest.approx(0.3) and low["condition_median"].iloc[0] == pytest.approx(100.0)
+    assert tables.lagging_runs(h, fraction=0.9)["run_id"].tolist() == [
+        "gallop-v3-default-s2-00000000",
+        "trot-v3-default-s1-00000000",
+    ]
+    assert tables.lagging_runs(h.iloc[0:0]).empty
+    with pytest.raises(ValueError, match="fraction"):
+        tables.lagging_runs(h, fraction=1.5)

@@ -80,6 +80,26 @@ def per_run_final(
     return out.reset_index()[columns]
 
 
+def lagging_runs(history: pd.DataFrame, metric: str = "distance", fraction: float = 0.5) -> pd.DataFrame:
+    """The runs whose final ``metric`` (mean over the episodes of their last evaluations, as
+    :func:`per_run_final`) is below ``fraction`` of the median of their condition's runs: the
+    seeds that did not learn what the others did. Columns ``run_id, condition, seed, <metric>,
+    condition_median, share`` (of the median), lowest share first. The plan keeps such runs in
+    every test (no seed is replaced); this says which they are, since a t-test on a few runs
+    feels one of them."""
+    from quadlab.util.validate import finite_number
+
+    fraction = finite_number("fraction", fraction, above=0, below=1)
+    finals = per_run_final(history, metrics=(metric,))
+    columns = ["run_id", "condition", "seed", metric, "condition_median", "share"]
+    if finals.empty:
+        return pd.DataFrame(columns=columns)
+    finals["condition_median"] = finals.groupby("condition")[metric].transform("median")
+    finals["share"] = finals[metric] / finals["condition_median"]
+    low = finals[(finals["condition_median"] > 0) & (finals["share"] < fraction)]
+    return low.sort_values(["share", "run_id"], ignore_index=True)[columns]
+
+
 def final_table(
     history: pd.DataFrame,
     conditions: Sequence[str] | None = None,
