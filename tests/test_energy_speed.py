@@ -414,3 +414,55 @@ def test_cli_figures_energy_speed_writes_the_png_and_the_tables(tmp_path, capsys
     trot = row(est, "cost_of_transport", "speed of minimum", "trot")
     assert trot["speed_lo"] <= trot["speed"] <= trot["speed_hi"] and trot["where"] == es.INSIDE
     assert math.isnan(row(est, "cost_of_transport", "speed of minimum", "gallop")["speed"])
+
+
+# --------------------------------------------------------------------------- in words
+
+
+def test_the_estimates_in_words_name_minima_crossings_and_the_cheaper_side(two_gaits):
+    lines = es.describe_energy_speed(two_gaits)
+
+    def line(start: str) -> str:
+        found = [x for x in lines if x.startswith(start)]
+        assert len(found) == 1, (start, lines)
+        return found[0]
+
+    trot_min = row(two_gaits.estimates, "cost_of_transport", "speed of minimum", "trot")
+    assert abs(trot_min["speed"] - TRUE_MIN["trot"]) < 0.15
+    assert line("cost of transport, trot map:").startswith(
+        f"cost of transport, trot map: cheapest at {trot_min['speed']:.2f} m/s (95 % CI"
+    )
+    cross = row(two_gaits.estimates, "cost_of_transport", "crossover", "gallop = trot")
+    said = line("cost of transport, gallop map against trot map")
+    assert f"the fitted curves cross at {cross['speed']:.2f} m/s" in said
+    # the truth: gallop - trot = -0.05 (v - 4), so the trot is cheaper below 4 m/s and the gallop above
+    assert "just below it the trot map is cheaper, just above it the gallop map" in said
+    # a gait without runs (no map here) is named, not skipped
+    assert line("cost of transport, free policy (no map):").endswith("(no finished run with a cost).")
+
+
+def test_a_monotone_curve_and_curves_that_never_cross_are_said_so():
+    result = es.analyse_energy_speed(synthetic_history({"none": FALLING, "trot": TROT}), hip_height=0.5, n_boot=200)
+    lines = es.describe_energy_speed(result)
+    assert any(
+        line.startswith("cost of transport, free policy (no map): no minimum inside")
+        and "lowest at its fastest runs" in line
+        for line in lines
+    ), lines
+    apart = [line for line in lines if line.startswith("cost of transport, free policy (no map) against trot map")]
+    expected = "cheaper throughout" if "do not cross" in apart[0] else "just below it"
+    assert expected in apart[0]
+
+
+def test_shortfalls_are_the_cells_below_nine_tenths_of_their_target(two_gaits):
+    import dataclasses
+
+    cells = two_gaits.cells.copy()
+    cells["reached_speed"] = cells["target_speed"]  # every cell on target ...
+    slow = (cells["gait"] == "trot") & (cells["target_speed"] == 5.0)
+    cells.loc[slow, "reached_speed"] = 3.5  # ... but one
+    lines = es.describe_energy_speed(dataclasses.replace(two_gaits, cells=cells))
+    assert lines[-2:] == [
+        "The gallop map runs reached at least 90 % of every target speed.",
+        "The trot map runs fell short of target speed 5 m/s (3.50 m/s, 70 %).",
+    ]
