@@ -233,5 +233,6 @@ __all__ = [
     "RESULTS_ENV",
     "results_root",
     "ExperimentResults",
+    "TrainingCost",
     "load_experiment",
 ]
