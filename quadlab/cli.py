@@ -128,9 +128,15 @@ def _configs(args):
     return experiment_configs(args.experiment, quick=True if args.quick else None)
 
 
+#: Finished runs the status's recent pace is measured over (the latest by finishing time).
+RECENT_RUNS = 10
+
+
 def _status_summary(table, workers: int | None = None) -> str:
     """One paragraph under the status table: counts, the sweep's throughput so far, and the
-    wall time left if ``workers`` runs (default: one per core) keep that per-run rate."""
+    wall time left if ``workers`` runs (default: one per core) keep that per-run rate. With a
+    ``finished`` column (done runs' finishing times), the rate is that of the latest
+    :data:`RECENT_RUNS` finished runs, so that a speed-up or a busier machine shows."""
     from quadlab.runs.sweep import default_workers
 
     counts = table["state"].value_counts()
@@ -146,14 +152,25 @@ def _status_summary(table, workers: int | None = None) -> str:
         + (f" in {wall_h:.1f} run-hours, {steps / (wall_h * 3600):.0f} steps/s per run" if wall_h else "")
     )
     done = table[table["state"] == "done"]
+    rate, which = (steps / (wall_h * 3600), "that rate") if wall_h else (0.0, "")
     if len(done):
         lines.append(f"finished runs: median {done['wall_min'].median():.0f} min each")
+        if "finished" in table:
+            dated = done.dropna(subset=["finished"]).sort_values("finished")
+            recent = dated.tail(RECENT_RUNS)
+            if len(recent) < len(done) and recent["wall_min"].sum() > 0:
+                rate = float(recent["steps"].sum()) / (float(recent["wall_min"].sum()) * 60)
+                which = "the recent rate"
+                lines.append(
+                    f"the latest {len(recent)} finished runs (to {recent['finished'].iloc[-1]}): median "
+                    f"{recent['wall_min'].median():.0f} min each, {rate:.0f} steps/s per run"
+                )
     left = total - steps
-    if wall_h and left > 0:
+    if rate and left > 0:
         workers = workers or default_workers()
-        hours = left / (steps / (wall_h * 3600) * workers) / 3600
+        hours = left / (rate * workers) / 3600
         lines.append(
-            f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at that rate with {workers} runs at a time"
+            f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at {which} with {workers} runs at a time"
         )
     return "\n".join(lines)
 
@@ -310,7 +327,7 @@ def _dispatch(args) -> int:
         table["wall_min"] = (table.pop("wall_s").astype(float) / 60).round(1)
         problems = table.pop("problem").dropna()
         with pd.option_context("display.width", 160, "display.max_rows", 500):
-            print(table.drop(columns=["run_id"]).to_string(index=False))
+            print(table.drop(columns=["run_id", "finished"], errors="ignore").to_string(index=False))
         for problem in problems:
             print(f"corrupt: {problem}")
         print(_status_summary(table))

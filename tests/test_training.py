@@ -315,6 +315,22 @@ def test_status_summary_counts_runs_and_reports_throughput():
     assert lines[2] == "finished runs: median 100 min each"
     # 700k steps left at 2 x 66.7 steps/s: 5250 s
     assert lines[3] == "left: 700,000 steps, about 1.5 h of wall time at that rate with 2 runs at a time"
+    # with finishing times, the rate is the latest runs': here the latest 10 of 12 took 30 min each
+    many = pd.DataFrame(
+        {
+            "state": ["done"] * 12 + ["missing"] * 4,
+            "steps": [400_000] * 12 + [0] * 4,
+            "total_steps": [400_000] * 16,
+            "wall_min": [200.0, 200.0] + [30.0] * 10 + [0.0] * 4,
+            "finished": [f"2026-12-15T{h:02d}:00:00+0000" for h in range(12)] + [None] * 4,
+        }
+    )
+    lines = _status_summary(many, workers=2).splitlines()
+    assert (
+        lines[3] == "the latest 10 finished runs (to 2026-12-15T11:00:00+0000): median 30 min each, 222 steps/s per run"
+    )
+    # 1.6M steps left at 2 x 222.2 steps/s: 1 h
+    assert lines[4] == "left: 1,600,000 steps, about 1.0 h of wall time at the recent rate with 2 runs at a time"
     nothing = table.assign(state="missing", steps=0, wall_min=0.0)
     assert _status_summary(nothing).splitlines() == [
         "4 runs: 0 done, 0 partial, 4 missing",
