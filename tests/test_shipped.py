@@ -92,3 +92,27 @@ def test_status_grid_has_one_row_per_condition_and_a_column_per_seed(tmp_path, m
     assert list(grid.index) == ["gallop-v3-min", "gallop-v3-default", "gallop-v3-max"]
     assert list(grid.columns) == ["seed 0", "seed 1", "seed 2"]
     assert (grid == "missing").all().all()
+
+
+def test_a_chapters_claims_keep_the_whole_familys_holm_p(tmp_path, monkeypatch):
+    from quadlab.analysis.claims import claims_table
+
+    monkeypatch.setenv("QUADLAB_CACHE", str(tmp_path / "cache"))
+    paper = shipped.load_experiment("paper")  # the shipped SAC runs
+    if paper.n_finished == 0:
+        pytest.skip("no shipped SAC run in this checkout")
+    whole = paper.claims()
+    assert whole.equals(claims_table(paper.history, paper.rollouts))
+    spec = paper.claims("gait-spec")
+    assert set(spec["experiment"]) == {"gait-spec"}
+    assert spec["p_holm"].tolist() == pytest.approx(
+        whole.loc[whole["experiment"] == "gait-spec", "p_holm"].tolist(), nan_ok=True
+    )
+    # correcting within the chapter's rows alone would be laxer: a smaller family
+    three = ["none-v3-default", "gallop-v3-default", "trot-v3-default"]
+    alone = claims_table(paper.history[paper.history["condition"].isin(three)], paper.rollouts)
+    alone = alone[alone["experiment"] == "gait-spec"]["p_holm"].to_numpy()
+    tested = spec["p_holm"].notna().to_numpy()
+    assert (alone[tested] <= spec["p_holm"].to_numpy()[tested] + 1e-12).all()
+    with pytest.raises(ValueError, match="unknown experiment set 'gaits'"):
+        paper.claims("gaits")

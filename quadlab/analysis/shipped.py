@@ -156,6 +156,23 @@ class ExperimentResults:
             )
         return pd.DataFrame(rows, columns=["condition", "seed", "train_minutes", "steps_per_s", "torch_threads"])
 
+    def claims(self, experiment: str | None = None) -> pd.DataFrame:
+        """The claims table of these runs
+        (:func:`quadlab.analysis.claims.claims_table` of the history and the physics-rate
+        rollouts: one Holm family), or only its rows of one ``experiment`` set ("gait-spec",
+        "trot-gallop" or "springs"). The selected rows keep the ``p_holm`` of the whole
+        family, so that a chapter shows the numbers of chapter 8 and ``quadlab claims``;
+        correcting within one chapter's rows would be a smaller, laxer family than the plan's."""
+        from quadlab.analysis.claims import claims_table
+
+        table = claims_table(self.history, self.rollouts)
+        if experiment is None:
+            return table
+        sets = list(dict.fromkeys(table["experiment"]))
+        if experiment not in sets:
+            raise ValueError(f"unknown experiment set {experiment!r} of the claims table; allowed: {sets}")
+        return table[table["experiment"] == experiment].reset_index(drop=True)
+
     def training_cost(self) -> TrainingCost:
         """The measured cost of the finished runs (:class:`TrainingCost`). Raises ValueError
         naming the experiment when no finished run has a training time to measure, so that no
