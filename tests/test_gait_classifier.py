@@ -497,3 +497,12 @@ def test_modal_labels_take_the_most_common_label_and_break_ties_by_episode_order
     assert "contact_rate" not in modal_labels(labels.drop(columns="contact_rate"))
     with pytest.raises(ValueError, match=r"lack columns \['episode'\]"):
         modal_labels(labels.drop(columns="episode"))
+
+
+def test_a_gait_table_without_runs_still_has_its_columns():
+    empty = gait_table({}, [])
+    assert empty.empty and {"condition", "majority", "lag_fore_lr", "spread_hind_lr", "frequency_ratio"} <= set(
+        empty.columns
+    )
+    r = two_to_one_rollout()
+    assert list(gait_table({"x": [r]}, []).columns) == list(empty.columns)

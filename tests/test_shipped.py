@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -41,8 +42,10 @@ def test_load_experiment_with_no_finished_run(tmp_path, monkeypatch):
     assert seeds["total"].tolist() == [3, 3, 3] and seeds["finished"].tolist() == [0, 0, 0]
     assert set(e.status()["state"]) == {"missing"}
     assert e.timings().empty
-    with pytest.raises(ValueError, match="'gait-spec' has no finished run with a measured training time"):
-        e.training_cost()
+    cost = e.training_cost()
+    assert cost.n_runs == 0 and math.isnan(cost.steps_per_s) and math.isnan(cost.grid_core_hours)
+    assert cost.summary() == "no finished run with a measured training time (0 of 9 runs of gait-spec)"
+    assert cost.grid_text() == "not measured yet: no run of it has finished"
     assert e.first_rollouts({"gallop-v3-default": "gallop"}) == {}
     assert tables.convergence_table(e.history).empty
 
@@ -75,6 +78,10 @@ def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(tmp_
     assert cost.core_hours == pytest.approx(timings["train_minutes"].sum() / 60)
     assert cost.grid_core_hours == pytest.approx(9 * timings["train_minutes"].median() / 60)
     assert cost.summary().startswith("2 of 9 runs finished; each took ")
+    assert (
+        cost.grid_text()
+        == f"about {cost.grid_core_hours:.0f} core-hours, some {cost.grid_core_hours / 2:.0f} hours on two cores"
+    )
     assert e.status().set_index("condition")["state"].value_counts().to_dict() == {"missing": 7, "done": 2}
 
     clip = clips.gait_clip("gallop", e, seconds=0.5, warmup=0.1, size=(64, 48))

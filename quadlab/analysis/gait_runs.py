@@ -118,7 +118,12 @@ def gait_table(
         kinds = [rec["gallop_kind"] for rec in records if rec["gallop_kind"]]
         row["gallop_kind"] = _modal(kinds)[0] if kinds else ""
         rows.append(row)
-    return pd.DataFrame(rows)
+    columns = [
+        "run_id", "condition", "seed", "n_episodes", "labels", "majority", "majority_fraction", "contact_rate",
+        *[f"duty_{foot}" for foot in FEET], *LAG_PAIRS, *LAG_SPREADS.values(),
+        "stride_frequency", "fore_frequency", "hind_frequency", "frequency_ratio", "gallop_kind",
+    ]  # fmt: skip
+    return pd.DataFrame(rows, columns=columns)  # the same columns when no run is finished
 
 
 def gait_labels(rollouts: Mapping[str, Sequence[Rollout]]) -> pd.DataFrame:

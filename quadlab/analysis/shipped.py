@@ -72,12 +72,22 @@ class TrainingCost:
     grid_core_hours: float
 
     def summary(self) -> str:
-        """One line: runs, minutes per run, steps/s and core-hours."""
+        """One line: runs, minutes per run, steps/s and core-hours (or that none is measured)."""
+        if self.n_runs == 0:
+            return f"no finished run with a measured training time (0 of {self.n_total} runs of {self.experiment})"
         return (
             f"{self.n_runs} of {self.n_total} runs finished; each took {self.minutes_min:.0f} to "
             f"{self.minutes_max:.0f} minutes (median {self.minutes_median:.0f}), median "
             f"{self.steps_per_s:.0f} steps/s, {self.core_hours:.0f} core-hours in all"
         )
+
+    def grid_text(self, cores: int = 2) -> str:
+        """What the whole grid costs, in words: "about N core-hours, some M hours on two
+        cores", or that it is not measured yet."""
+        if self.n_runs == 0:
+            return "not measured yet: no run of it has finished"
+        on = "two cores" if cores == 2 else f"{cores} cores"
+        return f"about {self.grid_core_hours:.0f} core-hours, some {self.grid_core_hours / cores:.0f} hours on {on}"
 
 
 @dataclass
@@ -174,15 +184,13 @@ class ExperimentResults:
         return table[table["experiment"] == experiment].reset_index(drop=True)
 
     def training_cost(self) -> TrainingCost:
-        """The measured cost of the finished runs (:class:`TrainingCost`). Raises ValueError
-        naming the experiment when no finished run has a training time to measure, so that no
-        chapter prints a cost it did not measure."""
+        """The measured cost of the finished runs (:class:`TrainingCost`). With none (a
+        student's own results folder, say) every number is NaN, ``n_runs`` is 0 and the texts
+        say so: a chapter prints no cost it did not measure, and does not fail either."""
         t = self.timings().dropna(subset=["train_minutes", "steps_per_s"])
         if t.empty:
-            raise ValueError(
-                f"experiment {self.name!r} has no finished run with a measured training time "
-                f"({self.n_finished} of {self.n_total} finished); `quadlab sweep {self.name}` makes them"
-            )
+            nan = math.nan
+            return TrainingCost(self.name, 0, self.n_total, nan, nan, nan, nan, nan, nan)
         minutes = t["train_minutes"]
         return TrainingCost(
             experiment=self.name,
