@@ -100,8 +100,10 @@ def test_figure_3_one_gait_diagram_per_condition_over_the_last_seconds():
     t_end = len(BOUND) * 0.05
     assert axes[0].get_xlim() == pytest.approx((t_end - 2.0, t_end))
     assert len(axes[0].collections) == 4  # one row of stance bars per foot
-    with pytest.raises(ValueError):
-        plots.figure_3({})
+    empty = plots.figure_3({})  # no finished run: a figure that says so, like the learning curves
+    assert [t.get_text() for t in empty.axes[0].texts] == ["no finished runs"]
+    with pytest.raises(ValueError, match="seconds"):
+        plots.figure_3({}, seconds=0)
 
 
 def test_plot_claims_one_panel_per_kind_of_effect():

@@ -231,7 +231,8 @@ def _gait_caption(record: Mapping[str, object]) -> str:
 def figure_3(
     rollouts_by_condition: Mapping[str, Rollout], seconds: float = 3.0, labels: Mapping[str, str] | None = None
 ) -> Figure:
-    """Paper Fig. 3: one gait diagram per condition over the last ``seconds`` of an episode.
+    """Paper Fig. 3: one gait diagram per condition over the last ``seconds`` of an episode
+    (with none, a figure that says "no finished runs", as the learning curves do).
 
     Each title gives the gait label of the whole episode (:func:`quadlab.measure.metrics.episode_record`),
     its duty factors and its lags (fractions of a stride in [0, 1), two decimals; see
@@ -240,9 +241,14 @@ def figure_3(
     from quadlab.measure.gait_analysis import plot_gait_diagram
     from quadlab.measure.metrics import episode_record
 
-    if not rollouts_by_condition:
-        raise ValueError("figure_3 needs at least one rollout")
     seconds = finite_number("seconds", seconds, above=0)
+    if not rollouts_by_condition:  # no finished run yet: say so where the diagrams would be
+        fig = Figure(figsize=(8, 1.6), layout="constrained")
+        ax = fig.subplots()
+        ax.set_axis_off()
+        ax.text(0.5, 0.5, "no finished runs", transform=ax.transAxes, ha="center", va="center", color=UNRESOLVED_COLOUR)
+        fig.suptitle("Gait diagrams of the final policies", fontsize="large")
+        return fig
     n = len(rollouts_by_condition)
     fig = Figure(figsize=(8, 2.2 * n + 0.4), layout="constrained")
     axes = fig.subplots(n, 1, squeeze=False)[:, 0]
