@@ -477,3 +477,39 @@ def test_late_change_of_a_run_shorter_than_the_steps_is_nan_and_bad_steps_are_re
     assert math.isnan(short.iloc[0]["earlier"]) and math.isnan(short.iloc[0]["change"])
     with pytest.raises(ValueError, match="steps must be a positive integer, got 0"):
         A.late_change(make_history({"gallop-v3-default": constant(1.0)}), steps=0)
+
+
+# --------------------------------------------------------------------------- energy during learning
+
+
+def test_energy_during_learning_finds_the_peak_the_fall_and_when_a_run_moves():
+    # the index rises to a peak at 10k steps and falls back to a quarter of it by the end;
+    # the distance passes 50 m at 25k; the return is -(distance gap + energy term)
+    def index(t, seed):
+        return np.where(t <= 10_000, t / 100, 100 - 75 * (t - 10_000) / 30_000)
+
+    curves = {"gallop-v3-default": {"energy_index": index, "distance": lambda t, s: 4 * t / 1000 - 50}}
+    h = make_history(curves, seeds=(0,))
+    h["return"] = -(1000 - h["distance"]) - 0.1 * h["energy_index"]
+    out = A.energy_during_learning(h, energy_weight=0.1, early=(5_000, 15_000), smooth=1, window=1)
+    assert list(out.columns) == ["condition", "seed", *A.curves.ENERGY_DURING_LEARNING_COLUMNS]
+    row = out.iloc[0]
+    assert row["peak_at"] == 10_000 and row["peak"] == pytest.approx(100.0)
+    assert row["final"] == pytest.approx(25.0) and row["fall"] == pytest.approx(0.75)
+    assert row["moving_at"] == 26_000  # 4 * 26 - 50 = 54 > 50, 4 * 25 - 50 = 50 is not
+    early = h[(h["timesteps"] >= 5_000) & (h["timesteps"] <= 15_000)]
+    share = 0.1 * early["energy_index"].mean() / -early["return"].mean()
+    assert row["early_energy_share"] == pytest.approx(share)
+
+
+def test_energy_during_learning_of_no_runs_is_an_empty_table_and_bad_input_is_refused():
+    h = make_history({"gallop-v3-default": constant(1.0)}, seeds=(0,))
+    h["return"] = -1.0
+    empty = A.energy_during_learning(h.iloc[:0], energy_weight=0.1)
+    assert empty.empty and list(empty.columns) == ["condition", "seed", *A.curves.ENERGY_DURING_LEARNING_COLUMNS]
+    never = A.energy_during_learning(h, energy_weight=0.1)
+    assert math.isnan(never.iloc[0]["moving_at"])
+    with pytest.raises(ValueError, match="early must be"):
+        A.energy_during_learning(h, energy_weight=0.1, early=(100, 10))
+    with pytest.raises(ValueError, match="return"):
+        A.energy_during_learning(h.drop(columns="return"), energy_weight=0.1)

@@ -3,7 +3,7 @@
 ============================  =================================================================
 module                        what it holds
 ============================  =================================================================
-:mod:`.curves`                per-run curves, bands, final values, convergence, late change
+:mod:`.curves`                per-run curves, final values, convergence, late change, energy
 :mod:`.statistics`            Welch, permutation, Holm, Clopper-Pearson; bootstrap; coverage
 :mod:`.claims`                the paper's claims: effect, interval, tests and verdict per claim
 :mod:`.gait_runs`             the gait of each run's final policy
@@ -35,6 +35,7 @@ from quadlab.analysis.curves import (
     SMOOTH_EVALUATIONS,
     convergence,
     convergence_summary,
+    energy_during_learning,
     final_values,
     late_change,
     learning_curves,
@@ -76,6 +77,7 @@ __all__ = [
     "clopper_pearson",
     "convergence",
     "convergence_summary",
+    "energy_during_learning",
     "final_values",
     "gait_labels",
     "gait_table",

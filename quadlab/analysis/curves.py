@@ -239,3 +239,73 @@ def late_change(
             }
         )
     return pd.DataFrame(rows, columns=columns)
+
+
+#: Columns of :func:`energy_during_learning`, after the run columns ``condition, seed``.
+ENERGY_DURING_LEARNING_COLUMNS = (
+    "peak_at",
+    "peak",
+    "final",
+    "fall",
+    "moving_at",
+    "early_energy_index",
+    "early_energy_share",
+)
+
+
+def energy_during_learning(
+    history: pd.DataFrame,
+    energy_weight: float,
+    early: tuple[int, int] = (20_000, 100_000),
+    moving: float = 50.0,
+    smooth: int = 10,
+    window: int = 10,
+) -> pd.DataFrame:
+    """Does a run's energy index peak early, then fall (the paper's reading of its Fig. 2)?
+
+    Per run, from its curves (episodes averaged per evaluation, then smoothed over a centred
+    window of ``smooth`` evaluations): ``peak_at``, the step at which the smoothed energy
+    index is largest, and ``peak``, its value there; ``final``, the mean of the last
+    ``window`` evaluations; ``fall``, the share of the peak lost by the end (``1 - final /
+    peak``); ``moving_at``, the first step at which the smoothed distance exceeds ``moving``
+    metres (NaN if it never does). Over the steps in ``early`` (inclusive):
+    ``early_energy_index``, the mean index, and ``early_energy_share``, the share of the
+    (negative) return that the energy term ``energy_weight * index`` makes up.
+
+    One row per run, columns ``condition, seed`` and :data:`ENERGY_DURING_LEARNING_COLUMNS`;
+    an empty history gives an empty table with those columns.
+    """
+    finite_number("energy_weight", energy_weight, minimum=0.0)
+    integer("smooth", smooth, minimum=1)
+    integer("window", window, minimum=1)
+    finite_number("moving", moving)
+    start, stop = early
+    if not start < stop:
+        raise ValueError(f"early must be (start, stop) with start < stop, got {early!r}")
+    for metric in ("distance", "energy_index", "return"):
+        _check_metric(history, metric)
+    evaluations = history.groupby(["condition", "seed", "timesteps"])[["distance", "energy_index", "return"]].mean()
+    rows = []
+    for (condition, seed), run in evaluations.groupby(level=["condition", "seed"], sort=True):
+        run = run.droplevel(["condition", "seed"])
+        smoothed = run.rolling(smooth, min_periods=1, center=True).mean()
+        peak = float(smoothed["energy_index"].max())
+        final = float(run["energy_index"].iloc[-window:].mean())
+        stretch = run.loc[start:stop]
+        early_return = float(stretch["return"].mean())
+        early_index = float(stretch["energy_index"].mean())
+        moved = smoothed.index[(smoothed["distance"] > moving).to_numpy()]
+        rows.append(
+            {
+                "condition": condition,
+                "seed": seed,
+                "peak_at": int(smoothed["energy_index"].idxmax()),
+                "peak": peak,
+                "final": final,
+                "fall": 1 - final / peak if peak else math.nan,
+                "moving_at": float(moved.min()) if len(moved) else math.nan,
+                "early_energy_index": early_index,
+                "early_energy_share": energy_weight * early_index / -early_return if early_return < 0 else math.nan,
+            }
+        )
+    return pd.DataFrame(rows, columns=["condition", "seed", *ENERGY_DURING_LEARNING_COLUMNS])
