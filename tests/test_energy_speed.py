@@ -462,7 +462,25 @@ def test_shortfalls_are_the_cells_below_nine_tenths_of_their_target(two_gaits):
     slow = (cells["gait"] == "trot") & (cells["target_speed"] == 5.0)
     cells.loc[slow, "reached_speed"] = 3.5  # ... but one
     lines = es.describe_energy_speed(dataclasses.replace(two_gaits, cells=cells))
-    assert lines[-2:] == [
+    assert lines[-3:-1] == [
         "The gallop map runs reached at least 90 % of every target speed.",
         "The trot map runs fell short of target speed 5 m/s (3.50 m/s, 70 %).",
     ]
+
+
+def test_a_run_far_slower_than_its_cell_is_named_as_stalled(two_gaits):
+    import dataclasses
+
+    assert es.describe_energy_speed(two_gaits)[-1] == "No run reached less than 50 % of the median speed of its cell."
+    runs = two_gaits.runs.copy()
+    first = runs.index[(runs["gait"] == "trot") & (runs["target_speed"] == 3.0)][0]
+    cell = runs[(runs["gait"] == "trot") & (runs["target_speed"] == 3.0)]
+    median = float(cell["reached_speed"].median())
+    runs.loc[first, "reached_speed"] = 0.2 * median
+    run_id = runs.loc[first, "run_id"]
+    new_median = float(runs.loc[cell.index, "reached_speed"].median())
+    last = es.describe_energy_speed(dataclasses.replace(two_gaits, runs=runs))[-1]
+    assert last == (
+        "1 run reached less than 50 % of the median speed of its cell and is kept in the fits, as the plan "
+        f"fixes: {run_id} ({0.2 * median:.2f} m/s against a median of {new_median:.2f})."
+    )

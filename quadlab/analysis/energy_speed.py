@@ -715,7 +715,9 @@ def describe_energy_speed(result: EnergySpeed) -> list[str]:
     edge where its fitted curve is lowest; each pair of curves' crossings, with which gait is
     cheaper on either side (the fitted curves just below and above the crossing), or which is
     cheaper throughout the speeds both reached; and per gait the target speeds its runs fell
-    short of (mean reached speed below :data:`SHORTFALL_SHARE` of the target)."""
+    short of (mean reached speed below :data:`SHORTFALL_SHARE` of the target); last, the runs
+    that stalled (reached speed below :data:`STALLED_SHARE` of their cell's median run), which
+    the fits keep."""
     lines = []
     est = result.estimates
     for measure, label in MEASURES.items():
@@ -777,7 +779,34 @@ def describe_energy_speed(result: EnergySpeed) -> list[str]:
             f"{t:g} m/s ({v:.2f} m/s, {100 * v / t:.0f} %)" for t, v in zip(low["target_speed"], low["reached_speed"])
         )
         lines.append(f"The {_name(gait)} runs fell short of target speed {parts}.")
+    lines += _describe_stalled(result.runs)
     return lines
+
+
+#: A run "stalled" when its reached speed is below this share of its cell's median run.
+STALLED_SHARE = 0.5
+
+
+def _describe_stalled(runs: pd.DataFrame) -> list[str]:
+    """The runs far slower than the other seeds of their (gait, target speed) cell: seeds that
+    did not learn to run. The plan keeps them in the fits, where they sit as slow, costly
+    points, so the reader should know which they are."""
+    if runs.empty:
+        return []
+    median = runs.groupby(["gait", "target_speed"])["reached_speed"].transform("median")
+    stalled = runs[(median > 0) & (runs["reached_speed"] < STALLED_SHARE * median)]
+    if stalled.empty:
+        return [f"No run reached less than {100 * STALLED_SHARE:.0f} % of the median speed of its cell."]
+    parts = ", ".join(
+        f"{r['run_id']} ({r['reached_speed']:.2f} m/s against a median of {m:.2f})"
+        for (_, r), m in zip(stalled.iterrows(), median[stalled.index])
+    )
+    n = len(stalled)
+    return [
+        f"{n} run{'s' if n > 1 else ''} reached less than {100 * STALLED_SHARE:.0f} % of the median speed of "
+        f"{'their cells' if n > 1 else 'its cell'} and {'are' if n > 1 else 'is'} kept in the fits, as the "
+        f"plan fixes: {parts}."
+    ]
 
 
 def analyse_energy_speed(
