@@ -484,3 +484,17 @@ def test_a_run_far_slower_than_its_cell_is_named_as_stalled(two_gaits):
         "1 run reached less than 50 % of the median speed of its cell and is kept in the fits, as the plan "
         f"fixes: {run_id} ({0.2 * median:.2f} m/s against a median of {new_median:.2f})."
     )
+
+
+def test_stalled_runs_are_below_half_their_cell_median_and_can_be_left_out_for_reading(two_gaits):
+    runs = two_gaits.runs.copy()
+    assert es.stalled_runs(runs).empty and "cell_median" in es.stalled_runs(runs.iloc[:0]).columns
+    cell = runs.index[(runs["gait"] == "gallop") & (runs["target_speed"] == 4.0)]
+    runs.loc[cell[0], "reached_speed"] = 0.1
+    stalled = es.stalled_runs(runs)
+    assert list(stalled.index) == [cell[0]]
+    assert stalled["cell_median"].iloc[0] == pytest.approx(runs.loc[cell, "reached_speed"].median())
+    kept = es.estimates_table(runs.drop(stalled.index), hip_height=0.5, n_boot=50)
+    assert kept["n_runs"].max() < es.estimates_table(runs, hip_height=0.5, n_boot=50)["n_runs"].max()
+    with pytest.raises(ValueError, match="share must be"):
+        es.stalled_runs(runs, share=1.5)

@@ -22,6 +22,8 @@ function                           what it gives
 :func:`curve_crossings`            where two fitted curves are equal inside a range
 :func:`estimates_table`            minimum per gait, crossovers per pair, bootstrap intervals
 :func:`analyse_energy_speed`       all of the above from a history, as :class:`EnergySpeed`
+:func:`stalled_runs`               the runs far slower than the other seeds of their cell
+:func:`describe_energy_speed`      the estimates, shortfalls and stalled runs in words
 :func:`plot_energy_speed`          the figure: both measures against reached speed
 :func:`write_tables`               the three tables as CSV files
 =================================  ===========================================================
@@ -787,19 +789,32 @@ def describe_energy_speed(result: EnergySpeed) -> list[str]:
 STALLED_SHARE = 0.5
 
 
+def stalled_runs(runs: pd.DataFrame, share: float = STALLED_SHARE) -> pd.DataFrame:
+    """The rows of ``runs`` (a :func:`run_table`) whose reached speed is below ``share`` of
+    the median run of their (gait, target speed) cell, with that median as ``cell_median``:
+    seeds that did not learn to run. The plan keeps them in every fit; this names them, and
+    ``estimates_table(runs.drop(stalled_runs(runs).index))`` shows how much they move the
+    estimates (a reading aid, not part of the plan)."""
+    share = finite_number("share", share, above=0, below=1)
+    if runs.empty:
+        return runs.assign(cell_median=pd.Series(dtype=float))
+    median = runs.groupby(["gait", "target_speed"])["reached_speed"].transform("median")
+    low = (median > 0) & (runs["reached_speed"] < share * median)
+    return runs[low].assign(cell_median=median[low])
+
+
 def _describe_stalled(runs: pd.DataFrame) -> list[str]:
-    """The runs far slower than the other seeds of their (gait, target speed) cell: seeds that
-    did not learn to run. The plan keeps them in the fits, where they sit as slow, costly
-    points, so the reader should know which they are."""
+    """The runs far slower than the other seeds of their cell (:func:`stalled_runs`). The
+    plan keeps them in the fits, where they sit as slow, costly points, so the reader should
+    know which they are."""
     if runs.empty:
         return []
-    median = runs.groupby(["gait", "target_speed"])["reached_speed"].transform("median")
-    stalled = runs[(median > 0) & (runs["reached_speed"] < STALLED_SHARE * median)]
+    stalled = stalled_runs(runs)
     if stalled.empty:
         return [f"No run reached less than {100 * STALLED_SHARE:.0f} % of the median speed of its cell."]
     parts = ", ".join(
-        f"{r['run_id']} ({r['reached_speed']:.2f} m/s against a median of {m:.2f})"
-        for (_, r), m in zip(stalled.iterrows(), median[stalled.index])
+        f"{r['run_id']} ({r['reached_speed']:.2f} m/s against a median of {r['cell_median']:.2f})"
+        for _, r in stalled.iterrows()
     )
     n = len(stalled)
     return [
