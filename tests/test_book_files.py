@@ -7,6 +7,7 @@ bibliography entries, and version pins copied into several files that drift apar
 
 from __future__ import annotations
 
+import json
 import re
 from importlib import metadata
 from pathlib import Path
@@ -150,6 +151,15 @@ def test_notebook_committed_without_outputs(path):
         f"{path.name}: checked cells {unrun} store outputs without an execution count; nbval "
         f"rejects that ('Unrun reference cell has outputs')"
     )
+
+
+@pytest.mark.parametrize("path", _notebooks(), ids=lambda p: p.name)
+def test_notebook_cell_ids_are_unique(path):
+    """nbformat renames a repeated cell id with a warning on every read (and the book build
+    treats warnings as errors), so the ids are checked in the raw file."""
+    ids = [cell.get("id") for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]]
+    repeated = sorted({i for i in ids if ids.count(i) > 1})
+    assert not repeated, f"{path.name}: cell ids used more than once: {repeated}"
 
 
 @pytest.mark.parametrize("path", _notebooks(), ids=lambda p: p.name)
