@@ -67,3 +67,31 @@ def test_the_top_level_namespace_has_the_public_api():
         "__version__",
     ):
         assert hasattr(quadlab, name), name
+
+
+def test_every_public_function_and_class_of_a_module_with_all_is_in_it():
+    """The API pages document ``__all__``; a public function left out of it is missing from
+    the reference, and a docstring that links to it breaks the book build."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import quadlab
+
+    missing = {}
+    for info in pkgutil.walk_packages(quadlab.__path__, "quadlab."):
+        module = importlib.import_module(info.name)
+        exported = getattr(module, "__all__", None)
+        if exported is None:
+            continue
+        left_out = [
+            name
+            for name, obj in vars(module).items()
+            if not name.startswith("_")
+            and (inspect.isfunction(obj) or inspect.isclass(obj))
+            and obj.__module__ == module.__name__
+            and name not in exported
+        ]
+        if left_out:
+            missing[info.name] = left_out
+    assert not missing, f"public names missing from __all__: {missing}"

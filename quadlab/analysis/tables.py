@@ -517,6 +517,11 @@ __all__ = [
     "sac_settings_table",
     "left_joint_table",
     "map_text",
+    "lagging_runs",
+    "describe_gait_labels",
+    "learners_side_by_side",
+    "describe_learner_differences",
+    "learner_table",
 ]
 
 
