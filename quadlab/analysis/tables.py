@@ -252,7 +252,7 @@ def _ratio_note(gaits: pd.DataFrame, label: str) -> str:
 
 
 def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
-    """One sentence per condition of :func:`quadlab.analysis.gait_table`: how many final
+    """One sentence per condition of :func:`~quadlab.analysis.gait_runs.gait_table`: how many final
     episodes, over how many runs, carry each gait label, most common first (ties by name).
     With the table's ``majority`` and ``frequency_ratio`` columns, a "mixed-frequency" label
     also gives the hind pair's stride rate over the fore pair's, the range over the runs whose
@@ -330,7 +330,7 @@ def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
 
 
 def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -> pd.DataFrame:
-    """The same claims judged for several learners (name -> a :func:`claims_table` of its
+    """The same claims judged for several learners (name -> a :func:`~quadlab.analysis.claims.claims_table` of its
     runs), one row per claim and measure: for each learner ``<name> effect [95 % CI]``,
     ``<name> runs``, ``<name> p (Holm)`` and ``<name> verdict``, then ``learners agree``:
     "yes" when every learner has the same verdict, "no" otherwise. Each learner's table is
@@ -355,7 +355,7 @@ def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -
 
 def describe_learner_differences(claims: Mapping[str, pd.DataFrame], alpha: float = 0.05) -> list[str]:
     """Where learners part, in words: one sentence per claim and measure (rows of
-    :func:`claims_table` tables, learner name -> table) on which either their verdicts differ,
+    :func:`~quadlab.analysis.claims.claims_table` tables, learner name -> table) on which either their verdicts differ,
     or no learner resolves the row but their effects lie on opposite sides of the null and at
     least one has an uncorrected ``p`` below ``alpha`` (a direction the runs point in, not a
     finding). Rows without data in some learner's table are skipped. When no row qualifies the
