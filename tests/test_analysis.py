@@ -500,6 +500,7 @@ def test_energy_during_learning_finds_the_peak_the_fall_and_when_a_run_moves():
     early = h[(h["timesteps"] >= 5_000) & (h["timesteps"] <= 15_000)]
     share = 0.1 * early["energy_index"].mean() / -early["return"].mean()
     assert row["early_energy_share"] == pytest.approx(share)
+    assert row["early_distance"] == pytest.approx(early["distance"].mean())
 
 
 def test_energy_during_learning_of_no_runs_is_an_empty_table_and_bad_input_is_refused():

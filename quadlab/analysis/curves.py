@@ -248,6 +248,7 @@ ENERGY_DURING_LEARNING_COLUMNS = (
     "final",
     "fall",
     "moving_at",
+    "early_distance",
     "early_energy_index",
     "early_energy_share",
 )
@@ -269,7 +270,8 @@ def energy_during_learning(
     ``window`` evaluations; ``fall``, the share of the peak lost by the end (``1 - final /
     peak``); ``moving_at``, the first step at which the smoothed distance exceeds ``moving``
     metres (NaN if it never does). Over the steps in ``early`` (inclusive):
-    ``early_energy_index``, the mean index, and ``early_energy_share``, the share of the
+    ``early_distance``, the mean distance per episode, ``early_energy_index``, the mean
+    index, and ``early_energy_share``, the share of the
     (negative) return that the energy term ``energy_weight * index`` makes up.
 
     One row per run, columns ``condition, seed`` and :data:`ENERGY_DURING_LEARNING_COLUMNS`;
@@ -304,6 +306,7 @@ def energy_during_learning(
                 "final": final,
                 "fall": 1 - final / peak if peak else math.nan,
                 "moving_at": float(moved.min()) if len(moved) else math.nan,
+                "early_distance": float(stretch["distance"].mean()),
                 "early_energy_index": early_index,
                 "early_energy_share": energy_weight * early_index / -early_return if early_return < 0 else math.nan,
             }
