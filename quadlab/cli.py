@@ -165,6 +165,10 @@ def _status_summary(table, workers: int | None = None) -> str:
                     f"the latest {len(recent)} finished runs (to {recent['finished'].iloc[-1]}): median "
                     f"{recent['wall_min'].median():.0f} min each, {rate:.0f} steps/s per run"
                 )
+        if len(done) == len(table) and "started" in table:
+            span = _wall_span(done)
+            if span:
+                lines.append(span)
     left = total - steps
     if rate and left > 0:
         workers = workers or default_workers()
@@ -173,6 +177,22 @@ def _status_summary(table, workers: int | None = None) -> str:
             f"left: {left:,.0f} steps, about {hours:.1f} h of wall time at {which} with {workers} runs at a time"
         )
     return "\n".join(lines)
+
+
+def _wall_span(done) -> str:
+    """The sweep's wall time, from the first run's start to the last run's finish, when every
+    run has both times (pauses between sessions included: it is the calendar span)."""
+    import pandas as pd
+
+    started = pd.to_datetime(done["started"], format="%Y-%m-%dT%H:%M:%S%z", errors="coerce")
+    finished = pd.to_datetime(done["finished"], format="%Y-%m-%dT%H:%M:%S%z", errors="coerce")
+    if started.isna().any() or finished.isna().any():
+        return ""
+    hours = (finished.max() - started.min()).total_seconds() / 3600
+    return (
+        f"all runs finished: first started {done['started'].iloc[int(started.argmin())]}, last finished "
+        f"{done['finished'].iloc[int(finished.argmax())]} ({hours:.1f} h of calendar time)"
+    )
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -327,7 +347,7 @@ def _dispatch(args) -> int:
         table["wall_min"] = (table.pop("wall_s").astype(float) / 60).round(1)
         problems = table.pop("problem").dropna()
         with pd.option_context("display.width", 160, "display.max_rows", 500):
-            print(table.drop(columns=["run_id", "finished"], errors="ignore").to_string(index=False))
+            print(table.drop(columns=["run_id", "started", "finished"], errors="ignore").to_string(index=False))
         for problem in problems:
             print(f"corrupt: {problem}")
         print(_status_summary(table))

@@ -331,6 +331,14 @@ def test_status_summary_counts_runs_and_reports_throughput():
     )
     # 1.6M steps left at 2 x 222.2 steps/s: 1 h
     assert lines[4] == "left: 1,600,000 steps, about 1.0 h of wall time at the recent rate with 2 runs at a time"
+    # every run done: the calendar span from the first start to the last finish
+    complete = many.iloc[:12].assign(started=[f"2026-12-15T{h:02d}:30:00+0000" for h in range(12)])
+    complete.loc[0, "started"] = "2026-12-14T23:00:00+0000"
+    assert _status_summary(complete, workers=2).splitlines()[-1] == (
+        "all runs finished: first started 2026-12-14T23:00:00+0000, last finished 2026-12-15T11:00:00+0000 "
+        "(12.0 h of calendar time)"
+    )
+    assert "all runs finished" not in _status_summary(complete.assign(started=None), workers=2)
     nothing = table.assign(state="missing", steps=0, wall_min=0.0)
     assert _status_summary(nothing).splitlines() == [
         "4 runs: 0 done, 0 partial, 4 missing",

@@ -214,7 +214,7 @@ def run_state(
     cfg: RunConfig, results_dir: Path, cache_dir: Path | None = None, *, strict: bool = True
 ) -> dict[str, Any]:
     """``done`` (verified), ``partial`` (a checkpoint exists) or ``missing``, with steps and time
-    (a done run also has ``finished``, its manifest's finishing time).
+    (a done run also has ``started`` and ``finished``, its manifest's starting and finishing times).
 
     A run folder that does not verify (or a checkpoint that does not read) raises, unless
     ``strict`` is false: then its state is ``corrupt``, and every row has a ``problem`` entry,
@@ -245,6 +245,7 @@ def run_state(
             "steps": cfg.total_steps,
             "wall_s": m["timings"].get("train_wall_s"),
             "checkpoint_steps": cfg.total_steps,
+            "started": m["timings"].get("started"),
             "finished": m["timings"].get("finished"),
         }
     checkpoints = Checkpoints(Path(cache_dir or default_cache_dir()) / "checkpoints" / cfg.run_id)
