@@ -184,8 +184,10 @@ def _wall_span(done) -> str:
     run has both times (pauses between sessions included: it is the calendar span)."""
     import pandas as pd
 
-    started = pd.to_datetime(done["started"], format="%Y-%m-%dT%H:%M:%S%z", errors="coerce")
-    finished = pd.to_datetime(done["finished"], format="%Y-%m-%dT%H:%M:%S%z", errors="coerce")
+    from quadlab.runs.provenance import TIMESTAMP_FORMAT
+
+    started = pd.to_datetime(done["started"], format=TIMESTAMP_FORMAT, errors="coerce")
+    finished = pd.to_datetime(done["finished"], format=TIMESTAMP_FORMAT, errors="coerce")
     if started.isna().any() or finished.isna().any():
         return ""
     hours = (finished.max() - started.min()).total_seconds() / 3600

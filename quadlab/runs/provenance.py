@@ -13,9 +13,13 @@ from quadlab._version import __version__
 PACKAGES = ("mujoco", "gymnasium", "stable-baselines3", "torch", "numpy", "pandas")
 
 
+#: The form of :func:`timestamp` (local time with its UTC offset), for the readers that parse it.
+TIMESTAMP_FORMAT = "%Y-%m-%dT%H:%M:%S%z"
+
+
 def timestamp() -> str:
     """Local time with its UTC offset, as every manifest, checkpoint and sweep log records it."""
-    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    return time.strftime(TIMESTAMP_FORMAT)
 
 
 def quadlab_version() -> str:
