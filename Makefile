@@ -134,13 +134,18 @@ browser-deps:
 browser-check: $(STAMP) browser-deps
 	$(PY) scripts/browser_check.py $(HTML_DIR)
 
-# JupyterLab in a real browser: chapter 2 runs, its slider moves the plot, no error output;
-# and a notebook made to fail (tests/data/lab_broken.ipynb) must fail the check (exit 1).
+# JupyterLab in a real browser (scripts/lab_check.py): chapter 2's MyST renders, its cells run,
+# its slider moves the plot. The check must fail on tests/data/lab_broken.ipynb, run without the
+# MyST renderer, and for each of its three faults: raw MyST, a slider that changes nothing, an error.
+LAB_BROKEN_FAULTS := "raw MyST shows as text" "output did not change" "ended with RuntimeError"
 lab-check: $(STAMP) browser-deps
 	$(PY) scripts/lab_check.py book/02_quadruped.ipynb
-	@rc=0; $(PY) scripts/lab_check.py tests/data/lab_broken.ipynb > /dev/null || rc=$$?; \
-	  if [ $$rc -ne 1 ]; then echo "lab check: the broken notebook gave exit $$rc, expected 1" >&2; exit 1; fi; \
-	  echo "lab check: the broken notebook fails it, as it must"
+	@rc=0; out=$$($(PY) scripts/lab_check.py tests/data/lab_broken.ipynb --without-myst) || rc=$$?; \
+	  if [ $$rc -ne 1 ]; then echo "$$out"; echo "lab check: the broken notebook gave exit $$rc, expected 1" >&2; exit 1; fi; \
+	  for fault in $(LAB_BROKEN_FAULTS); do \
+	    if ! grep -q "FAIL: .*$$fault" <<< "$$out"; then echo "$$out"; echo "lab check missed: $$fault" >&2; exit 1; fi; \
+	  done; \
+	  echo "lab check: the broken notebook fails it for each of its three faults, as it must"
 
 clean:
 	rm -rf $(BUILD_DIR)

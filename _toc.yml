@@ -15,6 +15,7 @@ chapters:
   - file: book/08_beyond_the_paper
   - file: book/analysis_plan
   - file: book/teaching
+  - file: book/lectures
   - file: book/glossary
   - file: book/api
     sections:

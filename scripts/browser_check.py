@@ -198,6 +198,19 @@ return {views: document.querySelectorAll('script[type="application/vnd.jupyter.w
         rendered: document.querySelectorAll('.jupyter-widgets, .widget-container, .jupyter-widget').length};
 """
 
+# Text of the page outside code, and the reading-time line (book/_ext/chapter_times.py).
+_PROSE_JS = """
+const main = document.querySelector('main') || document.body;
+const copy = main.cloneNode(true);
+copy.querySelectorAll('pre, code, .cell_input, .cell_output, script, style').forEach(e => e.remove());
+const times = document.querySelector('p.chapter-times');
+return {text: copy.textContent, times: times ? times.textContent : null};
+"""
+
+# MyST that a reader must never see as text: a role or a directive fence the build printed.
+RAW_MYST = re.compile(r"\{(?:glue|doc|ref|term|cite|numref|eq)(?::[a-z]+)?\}`|^\s*(?:`{3,}|:{3,})\{\w", re.M)
+CHAPTER_PAGE = re.compile(r"^book/\d\d_")
+
 _ERROR_OUTPUTS_JS = """
 return Array.from(document.querySelectorAll('.cell_output .output.traceback, .cell_output .output.error'))
   .map(e => e.innerText.slice(0, 300));
@@ -273,6 +286,13 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
             failures.append(f"video did not load metadata within {MEDIA_TIMEOUT_S} s: {short(vid['src'])}")
     for text in driver.execute_script(_ERROR_OUTPUTS_JS):
         failures.append(f"error output in page: {text!r}")
+
+    prose = driver.execute_script(_PROSE_JS)
+    raw = sorted({m.group(0).strip() for m in RAW_MYST.finditer(prose["text"])})
+    if raw:
+        failures.append(f"raw MyST printed as text: {', '.join(raw[:5])}")
+    if CHAPTER_PAGE.match(page) and not (prose["times"] and "minutes to read" in prose["times"]):
+        failures.append("no reading-time line under the chapter's title (book/_ext/chapter_times.py)")
 
     site = urllib.parse.urlsplit(base).netloc
     for resource in sorted(set(driver.execute_script(_RESOURCES_JS))):

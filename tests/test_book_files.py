@@ -7,8 +7,10 @@ bibliography entries, and version pins copied into several files that drift apar
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import re
+import sys
 from importlib import metadata
 from pathlib import Path
 
@@ -243,7 +245,7 @@ def test_api_reference_documents_every_module_and_is_in_toc():
     order = [_stem(e) for e in _toc_entries()]
     api_pages = [e for e in order if e.startswith("book/api/")]
     assert sorted(api_pages) == sorted(f"book/api/{name}" for name in API_PACKAGES), api_pages
-    tail = ["book/teaching", "book/glossary", "book/api", *api_pages, "book/bibliography"]
+    tail = ["book/teaching", "book/lectures", "book/glossary", "book/api", *api_pages, "book/bibliography"]
     assert order[-len(tail) :] == tail, f"_toc.yml should end with {tail}, got {order[-len(tail) :]}"
     problems = []
     for name in API_PACKAGES:
@@ -361,3 +363,31 @@ def test_environment_yml_installs_from_requirements():
         f"environment.yml must not name packages of its own (versions come only from "
         f"requirements.txt): {extra + conda_pkgs}"
     )
+
+
+def _grader():
+    spec = importlib.util.spec_from_file_location("grade", BOOK / "assignments" / "grade.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("grade", module)  # its dataclasses look their module up there
+    spec.loader.exec_module(sys.modules["grade"])
+    return sys.modules["grade"]
+
+
+def test_teaching_page_counts_the_grader_s_checks():
+    """The teaching page's assignment table and its example score name each assignment's
+    real number of checks (they were stale once: "3/7 checks pass" matched no assignment)."""
+    text = (BOOK / "teaching.md").read_text()
+    checks = {name: len(found) for name, found in _grader().CHECKS.items()}
+    table = dict(re.findall(r"^\| A\d `(a\d_\w+)` \| (\d+) \|", text, re.M))
+    assert {name: int(n) for name, n in table.items()} == checks
+    for name, passed, total in re.findall(r"`(a\d_\w+): (\d+)/(\d+) checks pass`", text):
+        assert int(total) == checks[name] and int(passed) < int(total), f"example score {name}: {passed}/{total}"
+
+
+def test_teaching_page_times_come_from_the_build():
+    """No execution time is typed into the teaching page: the times are the {chapter-times}
+    table that the build measures (book/_ext/chapter_times.py)."""
+    text = (BOOK / "teaching.md").read_text()
+    assert "```{chapter-times}" in text
+    typed = re.findall(r"about \d+ (?:minutes|min)\b", text)
+    assert not typed, f"times typed by hand: {typed}"

@@ -64,3 +64,49 @@ def test_publishing_sets_the_address_and_the_launch_providers():
 def test_a_bad_address_is_refused(url):
     with pytest.raises(SystemExit, match="expected a GitHub address"):
         setup.with_url((ROOT / "_config.yml").read_text(), url)
+
+
+def _launch_buttons(config_text: str) -> list[str]:
+    """The launch buttons the book's theme puts on chapter 1 under this ``_config.yml``: the
+    configuration goes through jupyter-book's own translation into Sphinx's, then through the
+    theme's own button code, for a notebook page."""
+    from types import SimpleNamespace
+
+    import yaml
+    from jupyter_book.config import get_final_config
+    from sphinx_book_theme import header_buttons
+    from sphinx_book_theme.header_buttons import launch
+
+    cli = {"latex_individualpages": False}
+    sphinx, _ = get_final_config(user_yaml=yaml.safe_load(config_text), cli_config=cli, sourcedir=ROOT, validate=True)
+    theme = sphinx["html_theme_options"]
+    page = "book/01_introduction"
+
+    class Config(SimpleNamespace):  # Sphinx's config is read both ways
+        def __getitem__(self, key):
+            return getattr(self, key)
+
+    app = SimpleNamespace(
+        config=Config(html_theme_options=theme, html_context={}),
+        builder=SimpleNamespace(),
+        env=SimpleNamespace(doc2path=lambda name: str(ROOT / f"{name}.ipynb"), metadata={page: {"kernelspec": {}}}),
+        outdir=str(ROOT / "_build" / "html"),
+    )
+    header_buttons.update_context_with_repository_info(app)  # as the theme does at start-up
+    context = {
+        **app.config.html_context,
+        "header_buttons": [],
+        "pagename": page,
+        "sourcename": f"{page}.ipynb",
+        "theme_repository_url": theme.get("repository_url", ""),
+        "theme_repository_branch": theme.get("repository_branch", ""),
+    }
+    launch.add_launch_buttons(app, page, "page.html", context, None)
+    return [b["text"] for group in context["header_buttons"] for b in group.get("buttons", [])]
+
+
+def test_launch_buttons_appear_once_the_address_is_set():
+    config = (ROOT / "_config.yml").read_text()
+    assert _launch_buttons(config) == []  # no address: no buttons (the theme has nowhere to launch)
+    published = setup.with_url(config, "https://github.com/example/quadlab")
+    assert {"Binder", "Colab"} <= set(_launch_buttons(published))
