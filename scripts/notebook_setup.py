@@ -6,9 +6,11 @@
 The set-up cell makes a notebook start anywhere: in the repository (quadlab is installed by
 ``make env``: the cell does nothing), and in a fresh JupyterHub or Colab environment where
 quadlab is missing (it says how to install it, and installs it from the repository when the
-reader sets ``INSTALL = True``). It also selects MuJoCo's headless EGL renderer before
-anything imports mujoco. ``--url`` writes the address into ``_config.yml`` (the launch
-buttons) and into every set-up cell, so publishing the book is one command.
+reader sets ``INSTALL = True``). Where the shipped results are not found it runs
+``quadlab fetch-results`` after such an install, and otherwise prints the one line that says
+how to get them. It also selects MuJoCo's headless EGL renderer before anything imports
+mujoco. ``--url`` writes the address into ``_config.yml`` (the launch buttons) and into every
+set-up cell, so publishing the book is one command.
 """
 
 from __future__ import annotations
@@ -22,10 +24,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 FIRST_LINE = "# Set-up: quadlab must be importable (in the repository, `make env` installed it)."
 TEMPLATE = """{first}
-# Elsewhere (Colab, a fresh JupyterHub), set INSTALL = True to install it from the repository.
+# Elsewhere (Colab, a fresh JupyterHub), set INSTALL = True to install it and the shipped runs from the repository.
 INSTALL = False
 REPOSITORY = "{url}"
-import importlib.util, os, subprocess, sys
+import importlib, importlib.util, os, subprocess, sys
 
 if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must be set before mujoco loads
@@ -36,7 +38,19 @@ if importlib.util.find_spec("quadlab") is None:
             "elsewhere set INSTALL = True in this cell (and REPOSITORY, if it is empty) and run it again."
         )
     package = f"quadlab[notebooks] @ git+{{REPOSITORY}}"
-    subprocess.check_call([sys.executable, "-m", "pip", "install", "--quiet", package])"""
+    subprocess.check_call([sys.executable, "-m", "pip", "install", "--quiet", package])
+    importlib.invalidate_caches()
+from quadlab.analysis.shipped import ShippedResultsMissing, results_root
+
+try:
+    results_root()
+except ShippedResultsMissing as missing:
+    if INSTALL:  # `quadlab fetch-results`: the shipped runs of the commit just installed
+        from quadlab.cli import main as quadlab_command
+
+        quadlab_command(["fetch-results"])
+    else:
+        print(missing)  # the chapters that read the shipped runs stop with this message"""
 
 
 def notebooks() -> list[Path]:

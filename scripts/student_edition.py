@@ -3,8 +3,9 @@
     python scripts/student_edition.py            # build into _build/student/html
     python scripts/student_edition.py --no-build # only write the stripped sources
 
-The solutions are the chapters' ``{admonition} Solution`` blocks (and the assignments'
-``solutions/`` folder). The edition is built from a stripped copy of the book's sources in
+The solutions are the chapters' ``{admonition} Solution`` blocks, the code cells tagged
+``solution`` that compute the numbers those blocks quote, and the assignments' ``solutions/``
+folder. The edition is built from a stripped copy of the book's sources in
 ``_build/student/src``, so that the HTML pages and the notebooks a reader downloads or opens
 from them hold no solution either; the stripped notebooks are also left in
 ``_build/student/notebooks`` to hand out. The full edition (``make book``) keeps them.
@@ -31,6 +32,12 @@ OUT = ROOT / "_build" / "student"
 # fence for any nested one, so the first matching closing fence is the block's own.
 _SOLUTION = re.compile(r"^(?P<fence>`{3,}|:{3,})\{admonition\} Solution[^\n]*\n.*?^(?P=fence)[ \t]*$\n?", re.M | re.S)
 _SKIPPED = {"_build", ".ipynb_checkpoints", "__pycache__", "solutions"}
+#: The cell tag of a code cell that computes numbers only the solutions quote.
+SOLUTION_TAG = "solution"
+# A glue reference in markdown: the roles {glue}`name`, {glue:text}`name:.2f`, ... and the
+# directives ```{glue:figure} name.
+_GLUE_USE = re.compile(r"\{glue(?::\w*)?\}(?:`|[ \t]+)([A-Za-z_][\w-]*)")
+_GLUE_DEF = re.compile(r"\bglue\(\s*[\"']([^\"']+)[\"']")
 
 
 def strip_solutions(text: str) -> tuple[str, int]:
@@ -38,23 +45,61 @@ def strip_solutions(text: str) -> tuple[str, int]:
     return _SOLUTION.subn("", text)
 
 
-def strip_notebook(path: Path) -> int:
-    """Remove the solution blocks from a notebook's markdown cells in place; return the count."""
-    nb = json.loads(path.read_text())
-    removed = 0
+def glue_uses(nb: dict) -> tuple[set[str], set[str]]:
+    """The glue names a notebook's solution blocks quote, and those the rest of its text quotes."""
+    in_solutions: set[str] = set()
+    elsewhere: set[str] = set()
     for cell in nb["cells"]:
-        if cell["cell_type"] != "markdown":
+        if cell["cell_type"] == "markdown":
+            text = "".join(cell["source"])
+            for block in _SOLUTION.finditer(text):
+                in_solutions.update(_GLUE_USE.findall(block.group(0)))
+            elsewhere.update(_GLUE_USE.findall(strip_solutions(text)[0]))
+    return in_solutions, elsewhere
+
+
+def is_solution_cell(cell: dict) -> bool:
+    return cell["cell_type"] == "code" and SOLUTION_TAG in cell.get("metadata", {}).get("tags", [])
+
+
+def strip_notebook(path: Path) -> tuple[int, int]:
+    """Remove a notebook's solution blocks and its solution cells in place; return how many of
+    each. A cell left behind that still glues a number only the solutions quote is an error:
+    the student could run it (or read it in the downloaded notebook) to get the answer."""
+    nb = json.loads(path.read_text())
+    in_solutions, public = glue_uses(nb)
+    secret = in_solutions - public
+    kept, blocks = [], 0
+    for cell in nb["cells"]:
+        glued = set(_GLUE_DEF.findall("".join(cell["source"]))) if cell["cell_type"] == "code" else set()
+        if is_solution_cell(cell):
+            if needed := sorted(glued & public):
+                # without it the student edition's text would quote a number nobody glues
+                raise SystemExit(
+                    f"{path.name}: cell {cell.get('id', '?')} is tagged {SOLUTION_TAG!r} but glues "
+                    f"{', '.join(needed)}, which the text outside the solutions quotes; move those to an untagged cell"
+                )
             continue
-        text, n = strip_solutions("".join(cell["source"]))
-        if n:
-            cell["source"] = text.splitlines(keepends=True)
-            removed += n
+        if cell["cell_type"] == "markdown":
+            text, n = strip_solutions("".join(cell["source"]))
+            if n:
+                cell["source"] = text.splitlines(keepends=True)
+                blocks += n
+        elif leaked := sorted(secret & glued):
+            raise SystemExit(
+                f"{path.name}: cell {cell.get('id', '?')} glues {', '.join(leaked)}, which only solutions quote; "
+                f"move those glue() calls to a cell tagged {SOLUTION_TAG!r}"
+            )
+        kept.append(cell)
+    cells = len(nb["cells"]) - len(kept)
+    nb["cells"] = kept
     path.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
-    return removed
+    return blocks, cells
 
 
-def write_sources(dest: Path) -> dict[str, int]:
-    """Copy the book's sources to ``dest`` and strip them; return solutions removed per file."""
+def write_sources(dest: Path) -> dict[str, tuple[int, int]]:
+    """Copy the book's sources to ``dest`` and strip them; return, per file, the solution
+    blocks and the solution cells removed."""
     if dest.exists():
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
@@ -73,7 +118,7 @@ def write_sources(dest: Path) -> dict[str, int]:
         elif path.suffix == ".md":
             text, n = strip_solutions(path.read_text())
             path.write_text(text)
-            removed[str(path.relative_to(dest))] = n
+            removed[str(path.relative_to(dest))] = (n, 0)
     leftover = [p for p in (dest / "book").rglob("*.ipynb") if "{admonition} Solution" in p.read_text()]
     if leftover:
         raise SystemExit(f"solutions left in {', '.join(map(str, leftover))}: their fences did not match")
@@ -94,7 +139,9 @@ def main(argv: list[str] | None = None) -> int:
         target = notebooks / path.relative_to(src / "book")
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(path, target)
-    print(f"removed {sum(removed.values())} solutions from {sum(1 for n in removed.values() if n)} files")
+    blocks, cells = (sum(n[i] for n in removed.values()) for i in (0, 1))
+    files = sum(1 for n in removed.values() if any(n))
+    print(f"removed {blocks} solutions and {cells} solution cells from {files} files")
     if args.no_build:
         return 0
     jb = Path(sys.executable).with_name("jupyter-book")

@@ -1,10 +1,12 @@
 """The shipped full-length results, as the chapters read them.
 
-:func:`results_root` finds the repository's ``results/`` folder from any working folder (a
-chapter runs in ``book/``); :func:`load_experiment` loads whatever is finished of one
-experiment into an :class:`ExperimentResults`: histories, final rollouts, timings and the
-state of every run. Any number of finished runs, zero included, is fine, so a chapter can
-say how many of its runs exist while the sweep is still computing.
+:func:`results_root` finds the shipped ``results/`` folder from any working folder (a chapter
+runs in ``book/``; a copied notebook anywhere); :func:`load_experiment` loads whatever is
+finished of one experiment into an :class:`ExperimentResults`: histories, final rollouts,
+timings and the state of every run. Any number of finished runs, zero included, is fine, so
+a chapter can say how many of its runs exist while the sweep is still computing; but no
+shipped results folder at all is an error, :class:`ShippedResultsMissing`, that names the
+one step that gets them: ``quadlab fetch-results`` (:func:`fetch_results`).
 
 Results are always the full-length runs (``quick=False``) unless a caller asks for the
 quick-mode ones explicitly; quick-mode runs have other ids and only demonstrate the machinery.
@@ -12,12 +14,18 @@ quick-mode ones explicitly; quick-mode runs have other ids and only demonstrate 
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import shutil
+import sys
+import tarfile
+import tempfile
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from pathlib import Path, PurePosixPath
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import pandas as pd
 
@@ -29,28 +37,257 @@ if TYPE_CHECKING:
 
 #: Environment variable that overrides where :func:`results_root` looks.
 RESULTS_ENV = "QUADLAB_RESULTS"
+#: The documented step that puts the shipped results where :func:`results_root` finds them.
+FETCH_COMMAND = "quadlab fetch-results"
+# The repository of an editable install (quadlab/analysis/shipped.py -> the repository);
+# for an installed copy it is site-packages, which is no repository.
+_PACKAGE_REPOSITORY = Path(__file__).resolve().parents[2]
+
+
+class ShippedResultsMissing(FileNotFoundError):
+    """No shipped results folder where :func:`results_root` looks; the message says where it
+    looked and what to do (``quadlab fetch-results``, or set ``$QUADLAB_RESULTS``)."""
+
+
+def user_results_dir() -> Path:
+    """Where ``quadlab fetch-results`` puts the shipped results by default, outside a
+    repository: ``$XDG_DATA_HOME/quadlab/results`` (``~/.local/share/quadlab/results``), on
+    macOS ``~/Library/Application Support/quadlab/results``, on Windows under
+    ``%LOCALAPPDATA%``."""
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Application Support"
+    else:
+        base = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
+    return base / "quadlab" / "results"
+
+
+def _is_repository(folder: Path) -> bool:
+    return (folder / "pyproject.toml").is_file() and (folder / "quadlab" / "__init__.py").is_file()
 
 
 def results_root(start: str | Path | None = None) -> Path:
-    """The folder that holds the shipped run results (``<repository>/results``).
+    """The folder that holds the shipped run results; it exists (it may hold no finished run).
 
-    ``$QUADLAB_RESULTS`` wins when it is set. Otherwise the repository is found by walking
-    up from ``start`` (default: the working folder, ``book/`` when a chapter runs) to the
-    first folder with a ``pyproject.toml`` and a ``quadlab`` package folder; failing that,
-    the repository that holds this installed package (an editable install); failing that,
-    ``<start>/results``. The folder need not exist (then no run is finished).
+    In this order: ``$QUADLAB_RESULTS`` when it is set (it must exist); the ``results``
+    folder of the repository found by walking up from ``start`` (default: the working folder,
+    ``book/`` when a chapter runs); that of the repository this package is installed from in
+    editable mode (``make env``); :func:`user_results_dir`, where ``quadlab fetch-results``
+    puts them. A repository whose ``results`` folder is missing is passed over. Nothing found
+    raises :class:`ShippedResultsMissing`, whose one line says where it looked and what to do.
     """
     override = os.environ.get(RESULTS_ENV, "").strip()
     if override:
-        return Path(override).expanduser().resolve()
+        path = Path(override).expanduser().resolve()
+        if not path.is_dir():
+            raise ShippedResultsMissing(
+                f"{RESULTS_ENV}={override}: no such folder; run `{FETCH_COMMAND}` to put the shipped results "
+                f"there, or unset {RESULTS_ENV}"
+            )
+        return path
     here = Path(start if start is not None else Path.cwd()).resolve()
-    for folder in (here, *here.parents):
-        if (folder / "pyproject.toml").is_file() and (folder / "quadlab").is_dir():
-            return folder / "results"
-    repo = Path(__file__).resolve().parent.parent
-    if (repo / "pyproject.toml").is_file():
-        return repo / "results"
-    return here / "results"
+    looked = []
+    repository = next((f for f in (here, *here.parents) if _is_repository(f)), None)
+    for repo in dict.fromkeys(r for r in (repository, _PACKAGE_REPOSITORY) if r is not None and _is_repository(r)):
+        looked.append(repo / "results")
+        if (repo / "results").is_dir():
+            return repo / "results"
+    data = user_results_dir()
+    if data.is_dir():
+        return data
+    looked.append(data)
+    raise ShippedResultsMissing(
+        f"no shipped results found: run `{FETCH_COMMAND}` (or set {RESULTS_ENV} to a folder of them); looked for "
+        f"a repository at or above {here}, then in {', '.join(map(str, looked))}"
+    )
+
+
+def shipped_run(run: RunConfig | str, results_dir: str | Path | None = None) -> Path:
+    """The folder of one shipped run (a :class:`~quadlab.runs.config.RunConfig` or a run id) in
+    ``results_dir`` (default :func:`results_root`); a missing run raises
+    :class:`ShippedResultsMissing` (the shipped results there are incomplete or out of date)."""
+    run_id = run.run_id if isinstance(run, RunConfig) else str(run)
+    root = Path(results_dir) if results_dir is not None else results_root()
+    folder = root / run_id
+    if not (folder / "manifest.json").is_file():
+        raise ShippedResultsMissing(
+            f"run {run_id} is not in the shipped results {root}: run `{FETCH_COMMAND} --replace` to fetch them again"
+        )
+    return folder
+
+
+# ---------------------------------------------------------------- quadlab fetch-results
+
+
+def _run_folders(folder: Path) -> list[Path]:
+    """The run folders of a results folder: not hidden (a sweep's locks and half-written
+    runs are), with a manifest."""
+    return sorted(p for p in folder.iterdir() if not p.name.startswith(".") and (p / "manifest.json").is_file())
+
+
+def _results_in(folder: Path) -> Path | None:
+    """The results folder a clone (``<folder>/results``) or a results folder itself is."""
+    for candidate in (folder / "results", folder):
+        if candidate.is_dir() and _run_folders(candidate):
+            return candidate
+    return None
+
+
+def _archive_members(names: list[str]) -> dict[str, PurePosixPath]:
+    """Archive member -> its path inside the ``results`` folder of the archive (a repository's
+    archive holds ``<name>-<ref>/results/...``; a results archive ``results/...``)."""
+    out = {}
+    for name in names:
+        parts = PurePosixPath(name).parts
+        if ".." in parts or name.startswith("/"):
+            continue
+        for depth in (0, 1):
+            if len(parts) > depth + 1 and parts[depth] == "results":
+                inside = PurePosixPath(*parts[depth + 1 :])
+                if not inside.parts[0].startswith("."):
+                    out[name] = inside
+                break
+    return out
+
+
+# What to do when a source holds no shipped results.
+_FETCH_HINT = (
+    "give --from a clone of the repository (or its archive), or --url the address of its archive "
+    "(https://github.com/OWNER/NAME/archive/refs/heads/main.zip)"
+)
+
+
+def _extract_results(archive: Path, into: Path, what: str) -> None:
+    """Unpack the ``results`` folder of a ``.zip`` or ``.tar(.gz)`` archive into ``into``."""
+    if zipfile.is_zipfile(archive):
+        with zipfile.ZipFile(archive) as z:
+            for name, inside in _archive_members(z.namelist()).items():
+                if not name.endswith("/"):
+                    (into / inside).parent.mkdir(parents=True, exist_ok=True)
+                    (into / inside).write_bytes(z.read(name))
+    elif tarfile.is_tarfile(archive):
+        with tarfile.open(archive) as t:
+            members = {m.name: m for m in t.getmembers() if m.isfile()}
+            for name, inside in _archive_members(list(members)).items():
+                source = t.extractfile(members[name])
+                assert source is not None  # a regular file
+                (into / inside).parent.mkdir(parents=True, exist_ok=True)
+                (into / inside).write_bytes(source.read())
+    else:
+        raise ValueError(f"{what}: neither a folder nor a .zip or .tar.gz archive; {_FETCH_HINT}")
+
+
+def _download(url: str, to: Path, what: str) -> Path:
+    import urllib.error
+    import urllib.request
+
+    target = to / "download"
+    try:
+        with urllib.request.urlopen(url, timeout=60) as response, target.open("wb") as out:
+            shutil.copyfileobj(response, out)
+    except (urllib.error.URLError, OSError, ValueError) as err:
+        raise ValueError(
+            f"{what}: cannot download it ({getattr(err, 'reason', err)}); check the address and the network, or "
+            "download the repository's archive yourself and give it to --from"
+        ) from err
+    return target
+
+
+def install_origin() -> str | None:
+    """Where pip installed this quadlab from, as a ``--from`` path or a ``--url``: the folder
+    of a local install (or of a local clone, ``git+file://...``), or the GitHub archive of the
+    exact commit of a ``git+https://github.com/...`` install (Colab's set-up cell); ``None``
+    for an install from a wheel or an index."""
+    from importlib import metadata
+
+    # the first install pip recorded; a source tree's build metadata (quadlab.egg-info) has no record
+    texts = (d.read_text("direct_url.json") for d in metadata.distributions(name="quadlab"))
+    origin = json.loads(next((t for t in texts if t), "{}"))
+    url = str(origin.get("url", ""))
+    if ("dir_info" in origin or "vcs_info" in origin) and url.startswith("file://"):
+        from urllib.parse import unquote, urlparse
+
+        return unquote(urlparse(url).path)  # a local folder, or a local clone pip installed by git
+    commit = origin.get("vcs_info", {}).get("commit_id")
+    if commit and url.startswith("https://github.com/"):
+        return f"{url.removesuffix('.git').rstrip('/')}/archive/{commit}.tar.gz"
+    return None
+
+
+class FetchedResults(NamedTuple):
+    """What :func:`fetch_results` did: the ``folder`` the results are in, the ``n_runs`` it
+    holds, and whether they were ``copied`` now (``False``: they were there already)."""
+
+    folder: Path
+    n_runs: int
+    copied: bool
+
+
+def fetch_results(
+    source: str | Path | None = None, url: str | None = None, dest: str | Path | None = None, replace: bool = False
+) -> FetchedResults:
+    """Put the shipped results where :func:`results_root` finds them: ``quadlab fetch-results``.
+
+    ``source`` is a repository clone, a results folder or an archive of either (a ``.zip`` or
+    ``.tar.gz``, such as GitHub's archive of the repository); ``url`` is the address of such
+    an archive, downloaded; with neither, the place pip installed this package from
+    (:func:`install_origin`). ``dest`` defaults to ``$QUADLAB_RESULTS``, else
+    :func:`user_results_dir`; one that holds runs already is left as it is unless
+    ``replace``, and one that holds anything else than run folders is refused. The runs are
+    copied into a scratch folder beside ``dest`` and moved in place at the end, so an
+    interrupted fetch leaves no half-filled folder; a source without a run is an error.
+    """
+    target = Path(dest or os.environ.get(RESULTS_ENV, "").strip() or user_results_dir()).expanduser().resolve()
+    if target.is_file():
+        raise ValueError(f"--to {target} is a file; give a folder")
+    if target.is_dir():
+        # never delete (replace) a folder that is not a results folder: --to may name any folder
+        other = next(
+            (p for p in target.iterdir() if not p.name.startswith(".") and p not in _run_folders(target)), None
+        )
+        if other is not None:
+            raise ValueError(f"--to {target} holds {other.name}, which is no run folder; give a new or empty folder")
+        held = len(_run_folders(target))
+        if held and not replace:
+            return FetchedResults(target, held, copied=False)
+    if source is None and url is None:
+        origin = install_origin()
+        if origin is None:
+            raise ValueError(f"this quadlab was installed from neither a clone nor GitHub, so: {_FETCH_HINT}")
+        source, url = (None, origin) if "://" in origin else (origin, None)
+        what = f"the place this quadlab was installed from ({origin})"
+    else:
+        what = f"--url {url}" if url is not None else f"--from {source}"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f".{target.name}.fetch-", dir=target.parent) as scratch:
+        staged = Path(scratch) / "results"
+        if url is not None:
+            _extract_results(_download(url, Path(scratch), what), staged, what)
+        else:
+            assert source is not None
+            path = Path(source).expanduser().resolve()
+            if not path.exists():
+                raise ValueError(f"{what}: no such file or folder; {_FETCH_HINT}")
+            if path.is_dir():
+                found = _results_in(path)
+                if found is None:
+                    raise ValueError(
+                        f"{what}: no run folder (one with a manifest.json) in it or in its results/ folder; "
+                        + _FETCH_HINT
+                    )
+                staged.mkdir()
+                for run in _run_folders(found):
+                    shutil.copytree(run, staged / run.name)
+            else:
+                _extract_results(path, staged, what)
+        n_runs = len(_run_folders(staged)) if staged.is_dir() else 0
+        if n_runs == 0:
+            raise ValueError(f"{what}: no run folder under results/ in it; {_FETCH_HINT}")
+        if target.exists():
+            shutil.rmtree(target)
+        staged.rename(target)
+    return FetchedResults(target, n_runs, copied=True)
 
 
 @dataclass(frozen=True)
@@ -122,11 +359,17 @@ class ExperimentResults:
         return len(self.finished)
 
     def seeds_by_condition(self) -> pd.DataFrame:
-        """One row per condition: ``condition``, ``finished`` and ``total`` runs (seeds)."""
+        """One row per condition: ``condition``, ``finished`` and ``total`` runs (seeds).
+        Conditions are exact (:func:`~quadlab.runs.config.condition_labels`): two that share a
+        short label are two rows, their labels naming the settings that differ."""
+        from quadlab.runs.config import condition_labels
+
+        labels = condition_labels(self.configs)
         rows: dict[str, dict[str, Any]] = {}
         done = set(self.rollouts)
         for c in self.configs:
-            row = rows.setdefault(c.condition, {"condition": c.condition, "finished": 0, "total": 0})
+            label = labels[c.condition_key]
+            row = rows.setdefault(c.condition_key, {"condition": label, "finished": 0, "total": 0})
             row["total"] += 1
             row["finished"] += int(c.run_id in done)
         return pd.DataFrame(list(rows.values()), columns=["condition", "finished", "total"])
@@ -213,7 +456,13 @@ class ExperimentResults:
         rows = [
             run_state(c, self.results_dir, Path(cache_dir) if cache_dir else None, strict=False) for c in self.configs
         ]
-        return pd.DataFrame(rows).drop(columns=["run_id"])
+        frame = pd.DataFrame(rows).drop(columns=["run_id"])
+        if len(frame):  # one label per exact condition, so that no two rows look alike
+            from quadlab.runs.config import condition_labels
+
+            labels = condition_labels(self.configs)
+            frame["condition"] = [labels[c.condition_key] for c in self.configs]
+        return frame
 
     def status_grid(self, cache_dir: str | Path | None = None) -> pd.DataFrame:
         """:meth:`status` as one row per condition and one column per seed: "done",
@@ -235,7 +484,9 @@ class ExperimentResults:
 def load_experiment(name: str, results_dir: str | Path | None = None, quick: bool = False) -> ExperimentResults:
     """Load whatever is finished of experiment ``name`` (see :mod:`quadlab.runs.experiments`).
 
-    ``results_dir`` defaults to :func:`results_root`. ``quick=False`` (the default) reads the
+    ``results_dir`` defaults to :func:`results_root` (which raises
+    :class:`ShippedResultsMissing` when there are no shipped results at all; a given
+    ``results_dir``, a student's own, need not exist). ``quick=False`` (the default) reads the
     full-length runs whatever the quick-mode switch says: quick-mode runs have other ids and
     are never mistaken for them. Any number of finished runs, zero included, is fine;
     a run folder that does not verify raises :class:`quadlab.runs.results.ResultMismatch`.
@@ -256,7 +507,14 @@ def load_experiment(name: str, results_dir: str | Path | None = None, quick: boo
 
 __all__ = [
     "RESULTS_ENV",
+    "FETCH_COMMAND",
+    "ShippedResultsMissing",
     "results_root",
+    "shipped_run",
+    "user_results_dir",
+    "install_origin",
+    "FetchedResults",
+    "fetch_results",
     "ExperimentResults",
     "TrainingCost",
     "load_experiment",
