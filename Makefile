@@ -77,7 +77,7 @@ test: $(STAMP)
 
 # Style and structure: ruff's lint rules and formatter, mypy on the core layers (util, sim,
 # measure, runs), and the layer order of [tool.importlinter] (all configured in pyproject.toml).
-LINTED := quadlab tests scripts book/assignments/grade.py
+LINTED := quadlab tests scripts book/assignments/grade.py book/findings.py book/_ext
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(LINTED)
 	$(VENV)/bin/ruff format --check $(LINTED)

@@ -82,6 +82,7 @@ sphinx:
   local_extensions:
     jb_fixes: book/_ext   # de-duplicated inline scripts, author-year bibliography labels
     chapter_times: book/_ext   # reading and running time of each chapter, measured in the build
+    what_holds_up: book/_ext   # the result box of the index (book/findings.py)
   # The API reference (book/api.md, book/api/*.md) is generated from the docstrings; these
   # extensions ship with Sphinx (nothing to pin or download). The docstrings are reST (field
   # lists, ``#:`` comments), so napoleon is not loaded: it would read the words before the
