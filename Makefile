@@ -69,7 +69,6 @@ web-assets: $(WEB_ASSETS)
 test: $(STAMP)
 	$(MAKE) lint
 	$(MAKE) unit-tests
-	$(MAKE) grade-solutions
 	$(MAKE) nbval
 	$(MAKE) book-quick
 	$(MAKE) browser-check
@@ -101,7 +100,7 @@ lab: $(STAMP)
 # ---------------------------------------------------------------- assignments
 # make grade                 grade the templates, or students' copies: make grade NOTEBOOKS="a1.ipynb ..."
 #                            (prints "a1_energy: 3/8 checks pass" and why each failing check fails)
-# make grade-solutions       the instructor's solutions: every check must pass (part of make test)
+# make grade-solutions       the instructor's solutions: every check must pass (make test grades them in-process, tests/test_assignments.py)
 NOTEBOOKS ?=
 grade: $(STAMP)
 	MUJOCO_GL=$(MUJOCO_GL) $(PY) book/assignments/grade.py $(NOTEBOOKS)

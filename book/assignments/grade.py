@@ -9,9 +9,15 @@ environment's), in quick mode (``QUADLAB_QUICK=1``) with MuJoCo's headless EGL r
 with errors allowed, so that a cell a student has not written yet only fails its own checks.
 Then, in the same kernel, the assignment's checks run against what the notebook defined:
 they call the student's functions on inputs the notebook never saw (other recorded episodes,
-fresh episodes, artificial ones with known answers) and compare the results with the library
-or with properties any correct answer has (scaling, sign, closed forms). The grader prints
-one line per check, a score per notebook, and exits with status 1 unless every check passes.
+fresh episodes, artificial ones with known answers) and compare the results with the grader's
+own computation of the same quantity or with properties any correct answer has (scaling,
+sign, closed forms). Variables the notebook computes are checked against the student's own
+functions and against the grader's computation; a free-text answer must quote the numbers
+of the student's own result. While the checks run, the library functions that would answer
+a task outright (:data:`SHORTCUTS`) raise instead, wherever the notebook refers to them, so a
+function that merely calls the library fails; the grader's own computations do not use them
+either. The grader prints one line per check, a score per notebook, and exits with status 1
+unless every check passes.
 
 Which assignment a notebook is comes from its metadata (``metadata.quadlab.assignment``), so a
 renamed copy is graded all the same; a notebook without it is recognised by the start of its
@@ -27,10 +33,12 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -47,6 +55,43 @@ _MARKER = "@@quadlab-grade@@"
 
 class CheckFailed(Exception):
     """A check found something wrong; its message is the one-line reason shown to the student."""
+
+
+class LibraryHidden(CheckFailed):
+    """A student's function called a library function that answers its task (see :data:`SHORTCUTS`)."""
+
+
+#: Library functions that would answer a task outright, by assignment and module. While an
+#: assignment's checks run, each raises :class:`LibraryHidden` instead, under every name the
+#: notebook or a quadlab module holds it by (see :func:`library_hidden`).
+SHORTCUTS: dict[str, dict[str, tuple[str, ...]]] = {
+    "a1_energy": {
+        "quadlab.measure.metrics": (
+            "distance",
+            "energy_index",
+            "positive_work",
+            "cost_of_transport",
+            "rollout_metrics",
+            "episode_record",
+            "evaluate",
+        ),
+    },
+    "a2_phase_delay": {"quadlab.sim.gaits": ("make_gait",)},  # resolve_gait("delayed-gallop") goes through it
+    "a3_seeds": {
+        "quadlab.analysis.statistics": (
+            "welch_test",
+            "welch_coverage",
+            "bootstrap_ci",
+            "bootstrap_diff",
+            "hierarchical_bootstrap",
+            "hierarchical_bootstrap_diff",
+        ),
+        "quadlab.analysis.energy_speed": ("t_interval", "cell_table", "run_table"),
+        "quadlab.analysis.curves": ("final_values",),
+        "quadlab.analysis.claims": ("run_finals",),
+        "scipy.stats": ("ttest_ind",),  # Welch's interval in one call; the task is to write it
+    },
+}
 
 
 @dataclass
@@ -119,21 +164,72 @@ def _one_line(err: BaseException) -> str:
     return text if len(text) <= 200 else text[:197] + "..."
 
 
+def _stand_in(label: str) -> Callable:
+    def hidden(*args, **kwargs):
+        raise LibraryHidden(
+            f"the library's {label} is not available while your function is graded; compute it yourself"
+        )
+
+    hidden.__name__ = hidden.__qualname__ = label.rsplit(".", 1)[-1]
+    return hidden
+
+
+@contextmanager
+def library_hidden(assignment: str, namespace: dict | None = None) -> Iterator[None]:
+    """Within the block, every function of ``SHORTCUTS[assignment]`` raises :class:`LibraryHidden`.
+
+    Each is replaced under every name that refers to it in the quadlab modules, in its own
+    module and in ``namespace``: ``from ... import`` copies, aliases, and the library's own
+    calls through its module (so ``rollout_metrics`` fails too while ``energy_index`` is
+    hidden). Everything is put back afterwards, also when the block raises.
+    """
+    import importlib
+
+    hidden: dict[int, tuple[Any, Callable]] = {}
+    for module_name, names in SHORTCUTS.get(assignment, {}).items():
+        module = importlib.import_module(module_name)  # imported now: a later import finds the stand-ins
+        for name in names:
+            original = getattr(module, name)
+            hidden[id(original)] = (original, _stand_in(f"{module_name}.{name}"))
+    listed = set(SHORTCUTS.get(assignment, {}))
+    holders = [
+        vars(m)
+        for n, m in list(sys.modules.items())
+        if (n == "quadlab" or n.startswith("quadlab.") or n in listed) and hasattr(m, "__dict__")
+    ]
+    if namespace is not None:
+        holders.append(namespace)
+    replaced: list[tuple[dict, str, Any]] = []
+    try:
+        for holder in holders:
+            for key, value in list(holder.items()):
+                entry = hidden.get(id(value))
+                if entry is not None and entry[0] is value:
+                    holder[key] = entry[1]
+                    replaced.append((holder, key, value))
+        yield
+    finally:
+        for holder, key, value in reversed(replaced):
+            holder[key] = value
+
+
 def run_checks(assignment: str, namespace: dict) -> list[dict[str, Any]]:
-    """Run every check of ``assignment`` against a notebook's namespace (its ``globals()``).
+    """Run every check of ``assignment`` against a notebook's namespace (its ``globals()``),
+    with the assignment's library shortcuts hidden (:func:`library_hidden`).
 
     Returns one ``{"name", "passed", "reason"}`` dict per check; a check never raises.
     """
     results = []
-    for name, function in CHECKS[assignment]:
-        try:
-            function(namespace)
-        except CheckFailed as err:
-            results.append({"name": name, "passed": False, "reason": _one_line(err)})
-        except Exception as err:  # a bug the check did not foresee still gives one line
-            results.append({"name": name, "passed": False, "reason": f"{type(err).__name__}: {_one_line(err)}"})
-        else:
-            results.append({"name": name, "passed": True, "reason": ""})
+    with library_hidden(assignment, namespace):
+        for name, function in CHECKS[assignment]:
+            try:
+                function(namespace)
+            except CheckFailed as err:
+                results.append({"name": name, "passed": False, "reason": _one_line(err)})
+            except Exception as err:  # a bug the check did not foresee still gives one line
+                results.append({"name": name, "passed": False, "reason": f"{type(err).__name__}: {_one_line(err)}"})
+            else:
+                results.append({"name": name, "passed": True, "reason": ""})
     return results
 
 
@@ -162,6 +258,8 @@ def _call(ns: dict, name: str, *args, **kwargs) -> Any:
         return function(*args, **kwargs)
     except NotImplementedError:
         raise CheckFailed(f"`{name}` is not written yet (it raises NotImplementedError)") from None
+    except CheckFailed as err:  # a library shortcut it called, hidden while the checks run
+        raise CheckFailed(f"`{name}`: {err}") from None
     except Exception as err:
         raise CheckFailed(f"`{name}` raised {type(err).__name__}: {_one_line(err)}") from None
 
@@ -236,30 +334,47 @@ def _synthetic_rollout(steps=50, dt=0.05, mass=50.0, speed=2.0, ctrl=None, power
 @cache
 def _fresh_rollouts() -> tuple:
     """Episodes the notebook did not use: the last recorded episode of a shipped trot run at
-    5 m/s (when the results are there) and a new random-action trot episode at 2 m/s."""
+    5 m/s and a new random-action trot episode at 2 m/s. Without the shipped runs this raises
+    ShippedResultsMissing, whose one line says how to get them."""
     import gymnasium as gym
 
     import quadlab
-    from quadlab.analysis.shipped import results_root
+    from quadlab.analysis.shipped import shipped_run
     from quadlab.measure.rollout import load_rollouts, random_policy, run_episode
+    from quadlab.runs.config import RunConfig
 
-    out = [load_rollouts(p)[-1] for p in sorted(results_root().glob("trot-v5-default-s1-*/rollouts.npz"))[:1]]
+    out = [load_rollouts(shipped_run(RunConfig(gait="trot", target_speed=5.0, seed=1)) / "rollouts.npz")[-1]]
     env = gym.make(quadlab.ENV_ID, gait="trot", target_speed=2.0, episode_steps=80)
     out.append(run_episode(random_policy(env, seed=2024), env, seed=2024)[0])
     return tuple(out)
 
 
-def _against_library(ns: dict, name: str, reference: Callable) -> None:
+def _reference(r) -> dict[str, float]:
+    """The grader's own measures of a rollout: Eq. 2 and 3, W+ and CoT, as quadlab.measure.metrics
+    defines them (the library's are hidden while the checks run)."""
+    import numpy as np
+
+    from quadlab.sim.constants import G
+
+    d = float(np.sum(np.asarray(r.velocity, dtype=float)) * r.dt)
+    work = float(np.sum(np.maximum(np.asarray(r.joint_power, dtype=float), 0.0)) * r.dt)
+    return {
+        "distance": d,
+        "energy_index": float(np.sum(np.asarray(r.ctrl, dtype=float) ** 2)),
+        "positive_work": work,
+        "cost_of_transport": work / (r.mass * G * d) if d > 0 else math.nan,
+    }
+
+
+def _against_reference(ns: dict, name: str) -> None:
     for k, r in enumerate(_fresh_rollouts()):
         mine = _number(_call(ns, name, r), f"`{name}`")
-        _expect(mine, reference(r), f"`{name}` on fresh episode {k + 1} ({r.steps} steps)", rtol=1e-9)
+        _expect(mine, _reference(r)[name], f"`{name}` on fresh episode {k + 1} ({r.steps} steps)", rtol=1e-9)
 
 
-@check("a1_energy", "energy_index equals the library's on episodes the notebook never saw")
-def _a1_energy_library(ns: dict) -> None:
-    from quadlab.measure import metrics
-
-    _against_library(ns, "energy_index", metrics.energy_index)
+@check("a1_energy", "energy_index is right on episodes the notebook never saw")
+def _a1_energy_fresh(ns: dict) -> None:
+    _against_reference(ns, "energy_index")
 
 
 @check("a1_energy", "energy_index is Eq. 3: 0 when passive, 12 x T x c^2 for a constant command c, no dt")
@@ -283,11 +398,9 @@ def _a1_energy_properties(ns: dict) -> None:
     _expect(fine, base, "the energy index has no dt in it (Eq. 3), but changing dt changed it")
 
 
-@check("a1_energy", "positive_work equals the library's on episodes the notebook never saw")
-def _a1_work_library(ns: dict) -> None:
-    from quadlab.measure import metrics
-
-    _against_library(ns, "positive_work", metrics.positive_work)
+@check("a1_energy", "positive_work is right on episodes the notebook never saw")
+def _a1_work_fresh(ns: dict) -> None:
+    _against_reference(ns, "positive_work")
 
 
 @check("a1_energy", "positive_work counts only positive power, in joules (power x dt)")
@@ -318,14 +431,9 @@ def _a1_work_properties(ns: dict) -> None:
     )
 
 
-@check("a1_energy", "cost_of_transport equals the library's on episodes the notebook never saw")
-def _a1_cot_library(ns: dict) -> None:
-    from quadlab.measure import metrics
-
-    def reference(r):
-        return metrics.rollout_metrics(r)["cost_of_transport"]
-
-    _against_library(ns, "cost_of_transport", reference)
+@check("a1_energy", "cost_of_transport is right on episodes the notebook never saw")
+def _a1_cot_fresh(ns: dict) -> None:
+    _against_reference(ns, "cost_of_transport")
 
 
 @check("a1_energy", "cost_of_transport is W+ / (m g d): P / (m g v) at constant power P and speed v")
@@ -362,11 +470,9 @@ def _a1_cot_nan(ns: dict) -> None:
             raise CheckFailed(f"`cost_of_transport` at speed {speed:g} m/s gave {mine:.4g}; expected NaN (d <= 0)")
 
 
-@check("a1_energy", "the notebook's `comparison` table: the three measures, mine next to the library's")
+@check("a1_energy", "the notebook's `comparison` table: your functions' values on `rollout` next to the library's")
 def _a1_comparison(ns: dict) -> None:
     import pandas as pd
-
-    from quadlab.measure.metrics import rollout_metrics
 
     table = _defined(ns, "comparison")
     rollout = _defined(ns, "rollout")
@@ -375,14 +481,16 @@ def _a1_comparison(ns: dict) -> None:
     missing = [c for c in ("mine", "library") if c not in table.columns]
     if missing:
         raise CheckFailed(f"`comparison` has no column(s) {missing}; it has {list(table.columns)}")
-    library = rollout_metrics(rollout)
+    reference = _reference(rollout)
     for metric in ("energy_index", "positive_work", "cost_of_transport"):
         if metric not in table.index:
             raise CheckFailed(f"`comparison` has no row {metric!r}; its rows are {list(table.index)}")
         lib = _number(table.loc[metric, "library"], f"comparison.loc[{metric!r}, 'library']")
         mine = _number(table.loc[metric, "mine"], f"comparison.loc[{metric!r}, 'mine']")
-        _expect(lib, library[metric], f"comparison's library value of {metric} is not rollout_metrics(rollout)'s")
-        _expect(mine, lib, f"your {metric} differs from the library's in `comparison`")
+        _expect(lib, reference[metric], f"comparison's library value of {metric} is not rollout_metrics(rollout)'s")
+        own = _number(_call(ns, metric, rollout), f"`{metric}`")
+        _expect(mine, own, f"comparison's 'mine' value of {metric} is not what your `{metric}` gives for `rollout`")
+        _expect(own, reference[metric], f"your `{metric}` of `rollout` differs from the library's")
 
 
 # ------------------------------------------------------------------ A2: a gait map with a phase delay
@@ -404,6 +512,18 @@ def _follows(controls, delay: int, sign: float, atol: float = 1e-9) -> bool:
     expected = np.zeros_like(controls[:, 6:])
     expected[delay:] = sign * controls[: len(controls) - delay, :6]
     return bool(np.allclose(controls[:, 6:], expected, atol=atol, rtol=0))
+
+
+def _rule(actions, delay: int, sign: float):
+    """The grader's own map: left legs the action, right legs sign x the action ``delay``
+    steps earlier, silent before (``make_gait`` is hidden while the checks run)."""
+    import numpy as np
+
+    actions = np.asarray(actions, dtype=float)
+    out = np.zeros((len(actions), 12))
+    out[:, :6] = actions
+    out[delay:, 6:] = sign * actions[: len(actions) - delay]
+    return out
 
 
 def _actions(seed: int, steps: int = 40):
@@ -431,16 +551,14 @@ def _a2_copy_shape(ns: dict) -> None:
             raise CheckFailed(f"`delayed_copy({delay})` has delay {gait.delay} and delayed={gait.delayed is not None}")
 
 
-@check("a2_phase_delay", "delayed_copy maps actions exactly as the library's delayed-gallop does")
-def _a2_copy_library(ns: dict) -> None:
+@check("a2_phase_delay", "delayed_copy(N): left legs get the action, right legs the action N steps ago")
+def _a2_copy_rule(ns: dict) -> None:
     import numpy as np
-
-    from quadlab.sim.gaits import make_gait
 
     for delay, seed in ((1, 1), (3, 2), (15, 3)):
         actions = _actions(seed)
         mine = _play(_gait(ns, "delayed_copy", delay), actions)
-        ref = _play(make_gait("delayed-gallop", delay=delay), actions)
+        ref = _rule(actions, delay, 1.0)
         if not np.allclose(mine, ref, atol=1e-12, rtol=0):
             t, i = (int(x) for x in np.argwhere(~np.isclose(mine, ref, atol=1e-12, rtol=0))[0])
             raise CheckFailed(
@@ -480,18 +598,13 @@ def _a2_trot_start(ns: dict) -> None:
 
 
 def _rule_sequences():
-    """Control sequences that follow the rule (delay, sign), made by the library's maps."""
-    import numpy as np
-
-    from quadlab.sim.gaits import GaitMap, make_gait
-
-    eye, zero = np.eye(6), np.zeros((6, 6))
-    trot5 = GaitMap("grader-delayed-trot", np.vstack([eye, zero]), delayed=np.vstack([zero, -eye]), delay=5)
+    """Control sequences that follow the rule (delay, sign): a delayed gallop, a delayed trot,
+    the trot and the gallop."""
     return [
-        (_play(make_gait("delayed-gallop", delay=3), _actions(21)), 3, 1.0),
-        (_play(trot5, _actions(22)), 5, -1.0),
-        (_play(make_gait("trot"), _actions(23)), 0, -1.0),
-        (_play(make_gait("gallop"), _actions(24)), 0, 1.0),
+        (_rule(_actions(21), 3, 1.0), 3, 1.0),
+        (_rule(_actions(22), 5, -1.0), 5, -1.0),
+        (_rule(_actions(23), 0, -1.0), 0, -1.0),
+        (_rule(_actions(24), 0, 1.0), 0, 1.0),
     ]
 
 
@@ -567,6 +680,41 @@ def _a2_env(ns: dict) -> None:
         rollout, _ = run_episode(random_policy(env, seed=seed), env, seed=seed)
         if not _follows(rollout.ctrl, delay, -1.0):
             raise CheckFailed(f"episode with seed {seed}: the applied controls (rollout.ctrl) break the rule")
+
+
+@check("a2_phase_delay", "Task 5: `delayed_rollout` is the trot rhythm (seed 0) through your delayed trot, delay 3")
+def _a2_task5(ns: dict) -> None:
+    import gymnasium as gym
+    import numpy as np
+
+    import quadlab
+    from quadlab.measure.rollout import Rollout, run_episode
+    from quadlab.sim.gaits import GaitMap
+    from quadlab.studies.controllers import RHYTHMS, sine_policy
+
+    env = _defined(ns, "delayed_env")
+    rollout = _defined(ns, "delayed_rollout")
+    if not isinstance(rollout, Rollout):
+        raise CheckFailed(f"`delayed_rollout` should be the Rollout run_episode returns, got {type(rollout).__name__}")
+    base = getattr(env, "unwrapped", env)
+    gait, speed = getattr(base, "gait", None), getattr(base, "target_speed", None)
+    if not isinstance(gait, GaitMap) or gait.delayed is None or gait.delay != 3:
+        raise CheckFailed("`delayed_env` should run your delayed_trot(trot_delay(3.0)), a delay of 3 steps")
+    if speed != 3.0:
+        raise CheckFailed(f"`delayed_env` has target speed {speed}; the task asks for 3 m/s")
+    steps = 200 if quadlab.is_quick() else 1000
+    if rollout.steps != steps:
+        raise CheckFailed(f"`delayed_rollout` has {rollout.steps} steps; an episode of STEPS = {steps} was asked for")
+    if not _follows(rollout.ctrl, 3, -1.0):
+        raise CheckFailed("the commands of `delayed_rollout` (its ctrl) break the rule of delay 3 and sign -1")
+    eye, zero = np.eye(6), np.zeros((6, 6))
+    trot3 = GaitMap("grader-delayed-trot", np.vstack([eye, zero]), delayed=np.vstack([zero, -eye]), delay=3)
+    ref_env = gym.make(quadlab.ENV_ID, gait=trot3, target_speed=3.0, episode_steps=steps)
+    ref, _ = run_episode(sine_policy(ref_env, **RHYTHMS["trot"]), ref_env, seed=0)
+    if not (np.allclose(rollout.ctrl, ref.ctrl, atol=1e-9) and np.allclose(rollout.velocity, ref.velocity, atol=1e-9)):
+        raise CheckFailed(
+            "`delayed_rollout` is not the episode of sine_policy(delayed_env, **RHYTHMS['trot']) with seed 0"
+        )
 
 
 # ------------------------------------------------------------------ A3: intervals over seeds
@@ -646,18 +794,32 @@ def _a3_t_units(ns: dict) -> None:
         _expect(m, 2.5 * r - 3.0, f"`t_interval` {part} of 2.5 x - 3", rtol=1e-7)
 
 
+def _welch_reference(a, b, level=0.95):
+    """Welch's interval of mean(a) - mean(b) from its formula, with the Welch-Satterthwaite df."""
+    import numpy as np
+    from scipy import stats
+
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
+    diff = float(a.mean() - b.mean())
+    half = float(stats.t.ppf(0.5 + level / 2, df) * np.sqrt(va + vb))
+    return diff, diff - half, diff + half
+
+
+def _welch(ns: dict, a, b, level=0.95):
+    return _triple(_call(ns, "welch_interval", a, b, level=level), "`welch_interval`")
+
+
 @check("a3_seeds", "welch_interval matches Welch's t interval of mean(a) - mean(b)")
 def _a3_welch(ns: dict) -> None:
     import numpy as np
-    from scipy import stats
 
     rng = np.random.default_rng(34)
     a, b = rng.normal(5.0, 1.0, size=3), rng.normal(3.0, 3.0, size=5)
     for level in (0.95, 0.9):
-        res = stats.ttest_ind(a, b, equal_var=False)
-        ci = res.confidence_interval(confidence_level=level)
-        ref = (float(a.mean() - b.mean()), float(ci.low), float(ci.high))
-        mine = _triple(_call(ns, "welch_interval", a, b, level=level), "`welch_interval`")
+        mine, ref = _welch(ns, a, b, level), _welch_reference(a, b, level)
         for part, m, r in zip(("difference", "lo", "hi"), mine, ref):
             _expect(
                 m,
@@ -713,13 +875,17 @@ def _run_values(ns: dict, history, metric, window):
     return out.set_index("run_id")["value"].astype(float)
 
 
+def _run_level_reference(history, metric: str, window: int):
+    """Per run_id, the mean of ``metric`` over the episodes of the run's last ``window`` evaluations."""
+    rank = history.groupby("run_id")["timesteps"].rank(method="dense", ascending=False)
+    return history[rank <= window].groupby("run_id")[metric].mean()
+
+
 @check("a3_seeds", "run_level_values: one value per run, the mean of its last `window` evaluations")
 def _a3_run_values(ns: dict) -> None:
-    from quadlab.analysis.curves import final_values
-
     history = _synthetic_history()
     for metric, window in (("distance", 1), ("energy_index", 4), ("distance", 30)):
-        ref = final_values(history, metric, window).groupby("run_id")["value"].mean()
+        ref = _run_level_reference(history, metric, window)
         shuffled = history.sample(frac=1.0, random_state=window)  # rows in any order
         mine = _run_values(ns, shuffled, metric, window)
         if set(mine.index) != set(ref.index):
@@ -763,7 +929,7 @@ def _expect_table(table, run_values, level, what) -> None:
             _expect(_number(table.loc[condition, part], what), r, f"{what}: {part} of {condition}", rtol=1e-7)
 
 
-@check("a3_seeds", "interval_table: per condition, the number of seeds and the t interval of their values")
+@check("a3_seeds", "interval_table: per condition, the number of seeds with a value and their t interval")
 def _a3_interval_table(ns: dict) -> None:
     import numpy as np
     import pandas as pd
@@ -775,6 +941,7 @@ def _a3_interval_table(ns: dict) -> None:
         for s in range(n)
     ]
     run_values = pd.DataFrame(rows)
+    run_values.loc[run_values["run_id"] == "trot-v3-default-s4", "value"] = np.nan  # a run that gave no value
     for level in (0.95, 0.9):
         _expect_table(_interval_table(ns, run_values, level), run_values, level, f"`interval_table` (level {level:g})")
 
@@ -792,7 +959,58 @@ def _a3_study(ns: dict) -> None:
     seeds = run_values.groupby("condition")["seed"].nunique()
     if len(seeds) < 2 or seeds.min() < 3:
         raise CheckFailed(f"`run_values` should hold the SAC runs, three seeds per condition; got {seeds.to_dict()}")
+    ref = _sac_run_values()
+    mine = run_values.set_index("run_id")
+    if set(mine.index) != set(ref.index):
+        raise CheckFailed(f"`run_values` has {len(mine)} runs; expected the {len(ref)} SAC runs of trot-gallop")
+    for run_id, row in ref.iterrows():
+        if mine.loc[run_id, "condition"] != row["condition"]:
+            raise CheckFailed(f"`run_values` gives {run_id} the condition {mine.loc[run_id, 'condition']!r}")
+        _expect(
+            _number(mine.loc[run_id, "value"], "`run_values`"),
+            row["value"],
+            f"`run_values` of {run_id}",
+            rtol=1e-9,
+            hint="the run's energy index, averaged over the episodes of its last 10 evaluations",
+        )
     _expect_table(summary, run_values, 0.95, "`summary`")
+
+
+@cache
+def _sac_run_values():
+    """The grader's own run-level energy index of the shipped SAC runs (index run_id; condition, value)."""
+    import pandas as pd
+
+    from quadlab.analysis.shipped import load_experiment
+
+    history = load_experiment("trot-gallop").history
+    values = _run_level_reference(history, "energy_index", 10)
+    conditions = history.groupby("run_id")["condition"].first()
+    return pd.DataFrame({"condition": conditions[values.index], "value": values})
+
+
+_STUDY = ("gallop-v3-default", "trot-v3-default")  # `difference` is the first minus the second
+
+
+@check("a3_seeds", "`difference`: your welch_interval of the gallop's run values minus the trot's, at 3 m/s")
+def _a3_difference(ns: dict) -> None:
+    import pandas as pd
+
+    difference = _triple(_defined(ns, "difference"), "`difference`")
+    run_values = _defined(ns, "run_values")
+    if not isinstance(run_values, pd.DataFrame) or not {"condition", "value"} <= set(run_values.columns):
+        raise CheckFailed("`run_values` should be run_level_values' DataFrame (columns condition and value)")
+    groups = [run_values.loc[run_values["condition"] == c, "value"].to_numpy(dtype=float) for c in _STUDY]
+    if min(len(g) for g in groups) < 2:
+        raise CheckFailed(f"`run_values` should hold two or more runs of each of {list(_STUDY)}")
+    own = _welch(ns, *groups)
+    ref_values = _sac_run_values()
+    ref = _welch_reference(*(ref_values.loc[ref_values["condition"] == c, "value"] for c in _STUDY))
+    flipped = all(_same(m, -r, rtol=1e-7) for m, r in zip(difference, (ref[0], ref[2], ref[1])))
+    for part, m, o, r in zip(("estimate", "lo", "hi"), difference, own, ref):
+        _expect(m, o, f"`difference` {part} is not that of your welch_interval(gallop values, trot values)", rtol=1e-9)
+        hint = "that is the trot minus the gallop" if flipped else f"{_STUDY[0]} minus {_STUDY[1]}"
+        _expect(m, r, f"`difference` {part}", rtol=1e-7, hint=hint)
 
 
 @check("a3_seeds", "your own PPO runs: two or more conditions of two or more seeds, one value per run")
@@ -822,10 +1040,42 @@ def _a3_own_runs(ns: dict) -> None:
         raise CheckFailed(f"`my_run_values` has {len(values)} rows for {len(trained)} trained runs (one per run)")
 
 
-@check("a3_seeds", "`interpretation`: one or two sentences that read the interval, with its numbers")
-def _a3_interpretation(ns: dict) -> None:
-    import re
+# A number as a reader writes it: an optional minus sign (not a dash between two numbers),
+# thousands separated by commas or not, decimals, an exponent.
+_NUMBER = re.compile(
+    r"(?<![\w.,])(?P<sign>[-\u2212])?(?P<int>\d{1,3}(?:,\d{3})+(?!\d|,\d)|\d+)(?P<frac>\.\d+)?(?:[eE](?P<exp>[-+]?\d+))?"
+)
+_OVERCLAIM = re.compile(
+    r"\b(?:prov(?:e|es|ed|en|ing)|proof|certain(?:ty)?|definitive(?:ly)?|conclusive(?:ly)?|guarantee[sd]?|"
+    r"undeniabl[ye]|indisputabl[ye]|beyond (?:any |all |a |reasonable )*doubts?|without (?:any |a )?doubts?)\b",
+    re.IGNORECASE,
+)
+_NEGATION = re.compile(r"\b(?:not|no|never|cannot|nor|hardly|without)\b|n't\b", re.IGNORECASE)
+_SAYS_IN = re.compile(r"\b(?:contain|include|cover|straddle|span|cross)\w*\s+(?:the\s+value\s+)?(?:zero|0)\b", re.I)
+_SAYS_OUT = re.compile(r"\b(?:exclud\w*|rul\w*\s+out)\s+(?:the\s+value\s+)?(?:zero|0|no\s+difference)\b", re.I)
 
+
+def _quoted(text: str) -> list[tuple[float, int]]:
+    """The numbers a text quotes, each with the decimal place of its last written digit."""
+    out = []
+    for m in _NUMBER.finditer(text):
+        exp = int(m["exp"] or 0)
+        value = float(m["int"].replace(",", "") + (m["frac"] or "")) * 10.0**exp
+        out.append((-value if m["sign"] else value, len(m["frac"] or ".") - 1 - exp))
+    return out
+
+
+def _reads_as(quoted: float, decimals: int, value: float) -> bool:
+    """Whether ``quoted`` is ``value`` as a reader rounds it: within 1 %, or to its last written digit."""
+    return abs(quoted - value) <= max(0.01 * abs(value), 0.5 * 10.0**-decimals) * (1 + 1e-9)
+
+
+def _negated(text: str, start: int) -> bool:
+    return bool(_NEGATION.search(" ".join(text[:start].split()[-4:])))
+
+
+@check("a3_seeds", "`interpretation` quotes the estimate and bounds of `difference`, reads zero right, claims no proof")
+def _a3_interpretation(ns: dict) -> None:
     text = _defined(ns, "interpretation")
     if not isinstance(text, str):
         raise CheckFailed(f"`interpretation` should be a string, got {type(text).__name__}")
@@ -834,6 +1084,31 @@ def _a3_interpretation(ns: dict) -> None:
         raise CheckFailed(f"`interpretation` has {len(words)} words; write one or two full sentences")
     if not re.search(r"\d", text):
         raise CheckFailed("`interpretation` quotes no number; say what the estimate and the interval are")
+    if "difference" not in ns:
+        raise CheckFailed("`interpretation` is read against `difference`, which is not defined")
+    d, lo, hi = _triple(ns["difference"], "`difference`")
+    quoted = _quoted(text)
+    missing = []
+    if not any(_reads_as(abs(q), k, abs(d)) for q, k in quoted):
+        missing.append(f"the estimate {d:,.4g}")
+    for part, x in (("lower bound", lo), ("upper bound", hi)):
+        if math.isfinite(x) and not any(_reads_as(q, k, x) for q, k in quoted):
+            missing.append(f"the {part} {x:,.4g}")
+    if missing:
+        shown = ", ".join(f"{q:g}" for q, _ in quoted[:8])
+        raise CheckFailed(
+            f"`interpretation` does not quote {' and '.join(missing)} of `difference` "
+            f"(bounds with their sign); the numbers it quotes: {shown}"
+        )
+    for m in _OVERCLAIM.finditer(text):
+        if not _negated(text, m.start()):
+            raise CheckFailed(f"`interpretation` claims proof ({m.group(0)!r}); a few seeds prove nothing")
+    says_in = [not _negated(text, m.start()) for m in _SAYS_IN.finditer(text)]  # True: "it contains zero"
+    says_in += [_negated(text, m.start()) for m in _SAYS_OUT.finditer(text)]
+    contains = lo <= 0 <= hi
+    if any(said != contains for said in says_in):
+        truth, claim = ("contains", "it does not") if contains else ("excludes", "it contains it")
+        raise CheckFailed(f"the interval [{lo:,.4g}, {hi:,.4g}] {truth} zero, but `interpretation` says {claim}")
 
 
 # ------------------------------------------------------------------ executing a notebook
@@ -866,7 +1141,9 @@ def _cell_errors(cells) -> list[str]:
     for index, cell in enumerate(cells):
         for out in cell.get("outputs", []):
             if out.get("output_type") == "error":
-                errors.append(f"cell {index} ({out.get('ename', 'error')})")
+                # a missing shipped-results folder: show its message, which says how to get them
+                why = f": {_one_line(out.get('evalue', ''))}" if out.get("ename") == "ShippedResultsMissing" else ""
+                errors.append(f"cell {index} ({out.get('ename', 'error')}{why})")
     return errors
 
 
