@@ -65,12 +65,14 @@ web-assets: $(WEB_ASSETS)
 
 # ---------------------------------------------------------------- tests
 # The one test command. Every step must pass; make stops at the first that fails
-# (pytest's exit code 5, "no tests collected", is a failure too).
-test: $(STAMP)
+# (pytest's exit code 5, "no tests collected", is a failure too). Each chapter is executed
+# once, by the quick build (nbval, which ran them all a second time, is its own target now:
+# its exact-output cells each assert what they print). The unit tests and the quick build
+# are independent and single-threaded, so they share the two cores; their outputs are
+# printed whole, one after the other.
+test: $(STAMP) browser-deps
 	$(MAKE) lint
-	$(MAKE) unit-tests
-	$(MAKE) nbval
-	$(MAKE) book-quick
+	$(MAKE) -j2 --output-sync=target unit-tests book-quick
 	$(MAKE) browser-check
 	$(MAKE) lab-check
 
