@@ -1,17 +1,23 @@
-"""The ``quadlab`` command line: train, sweep, status, claims, evaluate, video, figures.
+"""The ``quadlab`` command line: train, sweep, status, claims, evaluate, video, figures, fetch-results.
 
 (The benchmarks are a separate command, ``python -m quadlab.bench``.)
 
 A mistake in what the user gave (a value out of range, a file where a folder is needed, a
 run folder that does not verify) is reported as one line, ``quadlab <command>: error: ...``,
-with exit status 2; options and paths are checked before any work starts. Anything else is
-a bug and keeps its traceback.
+with exit status 2; options and paths are checked before any work starts. So is a problem of
+the machine rather than of the code (a full disk, a name too long for the file system).
+Anything else is a bug and keeps its traceback. A reader that goes away (``quadlab status |
+head``) ends the command quietly, with exit status 141 as for a shell tool killed by SIGPIPE.
+
+A ``.py`` grid file given as the experiment is run as a Python script by every command that
+takes one (see :mod:`quadlab.runs.experiments`): only its code can tell its runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -22,12 +28,31 @@ from quadlab.util.validate import integer
 
 #: Video formats ``quadlab video`` writes: suffix -> the codec mediapy is given.
 VIDEO_CODECS = {".mp4": "h264", ".webm": "vp9", ".gif": "gif"}
+#: Longest file name (bytes) and path (characters) accepted; Linux's NAME_MAX and PATH_MAX - 1.
+NAME_MAX, PATH_MAX = 255, 4095
+#: Exit status when the reader of the output went away (128 + SIGPIPE, as a shell tool).
+EXIT_BROKEN_PIPE = 141
+
+
+def _path(value: str) -> Path:
+    """A path argument: not empty (``Path("")`` is the working folder, which nobody means by
+    it), no name in it longer than the file system allows, and not longer than a path may be."""
+    if not value.strip():
+        raise argparse.ArgumentTypeError("an empty path; give a name (. for the working folder)")
+    if len(value) > PATH_MAX:
+        raise argparse.ArgumentTypeError(f"a path of {len(value)} characters; at most {PATH_MAX} are allowed")
+    long = next((part for part in Path(value).parts if len(part.encode()) > NAME_MAX), None)
+    if long is not None:
+        raise argparse.ArgumentTypeError(
+            f"a name of {len(long.encode())} bytes in the path ({long[:40]}...); at most {NAME_MAX} are allowed"
+        )
+    return Path(value)
 
 
 def _add_results(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--results", default="results", type=Path, help="results folder (default: results)")
+    p.add_argument("--results", default="results", type=_path, help="results folder (default: results)")
     p.add_argument(
-        "--cache", default=None, type=Path, help="checkpoint cache (default: $QUADLAB_CACHE or ~/.cache/quadlab)"
+        "--cache", default=None, type=_path, help="checkpoint cache (default: $QUADLAB_CACHE or ~/.cache/quadlab)"
     )
 
 
@@ -77,11 +102,19 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="torch threads (default 1: these small networks train fastest on one core, one run per core)",
     )
+    p.add_argument(
+        "--restart",
+        action="store_true",
+        help="discard the run's checkpoint, whatever it holds, and train from step 0 (default: resume it, "
+        "or refuse one that is not a whole checkpoint of this run)",
+    )
     _add_quick(p)
     _add_results(p)
 
     p = sub.add_parser("sweep", help="run every missing run of an experiment (resumable)")
-    p.add_argument("experiment", help="gait-spec, trot-gallop, springs, paper, or a .yaml/.py grid file")
+    p.add_argument(
+        "experiment", help="gait-spec, trot-gallop, springs, paper, or a .yaml/.py grid file (a .py file is run)"
+    )
     _add_quick(p)
     p.add_argument(
         "--workers", type=int, default=None, help="parallel runs (default: one per core; more than the cores is slower)"
@@ -92,33 +125,49 @@ def build_parser() -> argparse.ArgumentParser:
     _add_results(p)
 
     p = sub.add_parser("status", help="table of done, partial and missing runs")
-    p.add_argument("experiment")
+    p.add_argument("experiment", help="an experiment's name or a .yaml/.py grid file (a .py file is run)")
     _add_quick(p)
     _add_results(p)
 
     p = sub.add_parser("claims", help="the claims table of an experiment (book/analysis_plan.md)")
-    p.add_argument("experiment", help="paper, paper-ppo, gait-spec, trot-gallop, springs, or a grid file")
+    p.add_argument(
+        "experiment", help="paper, paper-ppo, gait-spec, trot-gallop, springs, or a grid file (a .py file is run)"
+    )
     p.add_argument("--csv", action="store_true", help="every column as CSV with a header (default: aligned text)")
-    p.add_argument("--results", default="results", type=Path, help="results folder (default: results)")
+    p.add_argument("--results", default="results", type=_path, help="results folder (default: results)")
     _add_quick(p)
 
     p = sub.add_parser("evaluate", help="evaluate a finished run's policy")
-    p.add_argument("run", type=Path, help="a run folder (results/<run_id>)")
+    p.add_argument("run", type=_path, help="a run folder (results/<run_id>)")
     p.add_argument("--episodes", type=int, default=3)
     p.add_argument("--seed", type=int, default=0)
 
     p = sub.add_parser("video", help="render a finished run's policy to a video")
-    p.add_argument("run", type=Path)
-    p.add_argument("-o", "--output", type=Path, required=True, help="output .mp4, .webm or .gif")
+    p.add_argument("run", type=_path)
+    p.add_argument("-o", "--output", type=_path, required=True, help="output .mp4, .webm or .gif")
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
 
     p = sub.add_parser("figures", help="draw an experiment's figures from its results")
     p.add_argument("experiment")
-    p.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    p.add_argument("-o", "--output", type=_path, required=True, help="output folder")
     _add_quick(p)
     _add_results(p)
+
+    p = sub.add_parser("fetch-results", help="put the shipped results where the chapters and the grader find them")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--from",
+        dest="source",
+        type=_path,
+        help="a clone of the repository, its results folder, or an archive of either",
+    )
+    where.add_argument("--url", help="download the repository's archive (.zip or .tar.gz) from this address")
+    p.add_argument(
+        "--to", type=_path, default=None, help="where to put them (default: $QUADLAB_RESULTS, else a per-user folder)"
+    )
+    p.add_argument("--replace", action="store_true", help="fetch them again where runs are already")
     return parser
 
 
@@ -222,7 +271,11 @@ def _check_args(args) -> None:
     if args.command == "figures":
         _check_folder("-o", args.output)
     if getattr(args, "seed", None) is not None:
-        integer("--seed", args.seed, minimum=0)
+        from quadlab.runs.config import MAX_SEED
+
+        integer("--seed", args.seed, minimum=0, maximum=MAX_SEED)
+    if args.command == "sweep" and args.address is not None and args.backend != "ray":
+        raise ValueError(f"--address {args.address} is only used with --backend ray")
     if args.command == "train":
         for option in ("--steps", "--eval-every", "--eval-episodes"):
             value = getattr(args, option[2:].replace("-", "_"))
@@ -266,15 +319,35 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)  # its own errors print the usage line and exit 2
     try:
         _check_args(args)
-        return _dispatch(args)
+        code = _dispatch(args)
+        sys.stdout.flush()  # here, not at exit: a reader gone is then the BrokenPipeError below
+        return code
+    except BrokenPipeError:
+        _drop_stdout()
+        return EXIT_BROKEN_PIPE
     except ValueError as err:  # bad input, a run folder that does not verify (ResultMismatch)
         message = str(err)
-    except _PATH_ERRORS as err:
-        if not _names_user_path(err, args):
+    except (OSError, RuntimeError) as err:
+        from quadlab.runs.sweep import system_problem
+
+        found = system_problem(err)
+        if found is not None:  # the machine's problem (a full disk, a name too long), not a bug
+            message = found
+        elif isinstance(err, _PATH_ERRORS) and _names_user_path(err, args):
+            message = f"{err.filename}: {err.strerror}"
+        else:
             raise  # about none of the user's paths: a bug, keep its traceback
-        message = f"{err.filename}: {err.strerror}"
     print(f"quadlab {args.command}: error: {' '.join(message.split())}", file=sys.stderr)
     return 2
+
+
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null, so that Python's flush at exit does not fail a second time."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no file descriptor (a test's stdout): nothing to do
+        pass
 
 
 def _dispatch(args) -> int:
@@ -313,7 +386,7 @@ def _dispatch(args) -> int:
         import torch
 
         torch.set_num_threads(args.threads)  # before torch does any work
-        manifest = train_run(cfg, args.results, args.cache)
+        manifest = train_run(cfg, args.results, args.cache, restart=args.restart)
         print(json.dumps({"run_id": manifest["run_id"], "final_evaluation": manifest["final_evaluation"]}, indent=2))
         return 0
     if args.command == "sweep":
@@ -323,7 +396,8 @@ def _dispatch(args) -> int:
         # Time-stamped lines, so the sweep's log also gives its wall time across restarts.
         configs = _configs(args)
         print(f"{timestamp()} {args.experiment}: {len(configs)} runs -> {args.results}", flush=True)
-        already = len(configs) - len(pending_runs(configs, args.results))
+        corrupt: dict[str, str] = {}  # reported by the sweep, which trains the other runs
+        already = len(configs) - len(pending_runs(configs, args.results, corrupt)) - len(corrupt)
         done = sweep(
             configs,
             args.results,
@@ -342,10 +416,15 @@ def _dispatch(args) -> int:
     if args.command == "status":
         import pandas as pd
 
+        from quadlab.runs.config import condition_labels
         from quadlab.runs.results import run_state
 
         # Not strict: a corrupt run shows as such, with its reason below the table.
-        table = pd.DataFrame([run_state(c, args.results, args.cache, strict=False) for c in _configs(args)])
+        configs = _configs(args)
+        table = pd.DataFrame([run_state(c, args.results, args.cache, strict=False) for c in configs])
+        # A label per exact condition: a SAC and a PPO run of one condition are two rows apart.
+        labels = condition_labels(configs)
+        table["condition"] = [labels[c.condition_key] for c in configs]
         table["wall_min"] = (table.pop("wall_s").astype(float) / 60).round(1)
         problems = table.pop("problem").dropna()
         with pd.option_context("display.width", 160, "display.max_rows", 500):
@@ -403,6 +482,16 @@ def _dispatch(args) -> int:
         )
         for p in paths:
             print(p)
+        return 0
+    if args.command == "fetch-results":
+        from quadlab.analysis.shipped import fetch_results
+
+        got = fetch_results(args.source, args.url, args.to, replace=args.replace)
+        print(
+            f"{got.n_runs} shipped runs copied into {got.folder}"
+            if got.copied
+            else f"{got.n_runs} shipped runs are already in {got.folder} (--replace fetches them again)"
+        )
         return 0
     raise AssertionError(args.command)
 

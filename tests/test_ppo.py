@@ -38,7 +38,8 @@ def test_a_quick_ppo_run_end_to_end(ppo_run):
     cfg, folder, manifest = ppo_run
     assert folder.name.startswith("ppo-gallop-v3-default-s1-")
     assert manifest["config"]["algo"] == "ppo" and manifest["learner"] == "ppo"
-    assert {"policy.pt", "normalization.npz", "vecnormalize.pkl"} <= set(manifest["files"])
+    assert set(manifest["files"]) == {"history.csv", "rollouts.npz", "policy.pt", "normalization.npz"}
+    assert not list(folder.glob("*.pkl")), "no pickle in a result folder"
     verify_run(folder)
     history = pd.read_csv(folder / "history.csv")
     # one evaluation at the first rollout boundary at or after every multiple of eval_every
@@ -74,15 +75,25 @@ def test_a_ppo_policy_is_evaluated_with_its_saved_normalisation(ppo_run):
 
 
 def test_a_ppo_result_loads_in_plain_sb3_with_its_normalisation(ppo_run):
+    """The recipe of quadlab.runs.ppo's docstring: build the policy with the recorded
+    architecture, load the tensors with torch.load(weights_only=True), normalise as VecNormalize."""
     from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    cfg, folder, _ = ppo_run
-    policy = ActorCriticPolicy.load(str(folder / "policy.pt"), device="cpu")
-    venv = VecNormalize.load(str(folder / "vecnormalize.pkl"), DummyVecEnv([lambda: make_env(cfg)]))
-    venv.training, venv.norm_reward = False, False
-    obs = make_env(cfg).reset(seed=5)[0]
-    plain, _ = policy.predict(venv.normalize_obs(obs).astype(np.float32), deterministic=True)
+    cfg, folder, manifest = ppo_run
+    assert manifest["policy"]["net_arch"] == {"pi": list(cfg.ppo_hidden), "vf": list(cfg.ppo_hidden)}
+    env = make_env(cfg)
+    policy = ActorCriticPolicy(
+        env.observation_space,
+        env.action_space,
+        lambda _: 0.0,
+        net_arch=manifest["policy"]["net_arch"],
+        log_std_init=manifest["policy"]["log_std_init"],
+    )
+    policy.load_state_dict(torch.load(folder / "policy.pt", weights_only=True))
+    z = np.load(folder / "normalization.npz")
+    obs = env.reset(seed=5)[0]
+    obs_n = np.clip((obs - z["mean"]) / np.sqrt(z["var"] + z["epsilon"]), -z["clip_obs"], z["clip_obs"])
+    plain, _ = policy.predict(obs_n.astype(np.float32), deterministic=True)
     ours, _ = load_policy(folder).predict(obs)
     np.testing.assert_allclose(plain, ours, rtol=1e-6)
 

@@ -142,13 +142,15 @@ def test_a_run_resumed_from_a_checkpoint_continues_exactly(tmp_path, monkeypatch
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
-def test_a_checkpoint_from_before_segments_and_exact_resume_still_resumes(tmp_path, monkeypatch):
-    """Checkpoints written by older code (no environment/generator state, no segments in
-    state.json) resume from a fresh episode, and the manifest says the first segment's
-    start and code are unknown instead of inventing them."""
+def test_a_checkpoint_from_older_code_is_refused_and_restarts_only_when_asked(tmp_path, monkeypatch):
+    """Checkpoints written by older code (SB3 pickles, no checksums, no configuration, maybe
+    no environment/generator state) are refused in one line instead of resuming from a fresh
+    episode to another result; ``restart=True`` trains the run from step 0.
+    (tests/test_integrity.py refuses every other kind of bad checkpoint.)"""
     import dataclasses
 
     from quadlab.runs import training
+    from quadlab.runs.checkpoints import CheckpointRefused
 
     cfg = dataclasses.replace(quick(seed=4), checkpoint_every=250)
     original = _die_after_each_checkpoint(monkeypatch)
@@ -160,12 +162,15 @@ def test_a_checkpoint_from_before_segments_and_exact_resume_still_resumes(tmp_pa
     state = json.loads((folder / "state.json").read_text())
     (folder / "state.json").write_text(json.dumps({k: state[k] for k in ("timesteps", "wall_time")}))
     monkeypatch.setattr(training.Checkpoints, "save", original)
-    manifest = train_run(cfg, tmp_path / "results", tmp_path / "cache", progress=False)
+    with pytest.raises(
+        CheckpointRefused, match=r"checkpoint format 1, .* pass restart=True \(quadlab train --restart\)"
+    ):
+        train_run(cfg, tmp_path / "results", tmp_path / "cache", progress=False)
+    assert folder.exists() and not (tmp_path / "results" / cfg.run_id).exists()
+    manifest = train_run(cfg, tmp_path / "results", tmp_path / "cache", progress=False, restart=True)
     timings = manifest["timings"]
-    assert timings["resumed_from_steps"] == [250]
-    assert timings["segments"][0] == {"started": None, "from_steps": 0, "commit": None}
-    assert timings["started"] == timings["segments"][1]["started"] is not None
-    assert len(load_history([cfg], tmp_path / "results")) > 0
+    assert timings["resumed_from_steps"] == [] and len(timings["segments"]) == 1
+    assert len(load_history([cfg], tmp_path / "results")) == 3
 
 
 def test_tampered_results_are_refused(one_run, tmp_path):

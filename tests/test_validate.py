@@ -56,7 +56,7 @@ def test_library_entry_points_use_the_shared_wording():
     from quadlab.sim.env import PlanarQuadrupedEnv
     from quadlab.sim.model import build_model
 
-    with pytest.raises(ValueError, match=r"^target_speed must be a finite number >= 0, got -2$"):
+    with pytest.raises(ValueError, match=r"^target_speed must be a finite number >= 0 and <= 30, got -2$"):
         PlanarQuadrupedEnv(target_speed=-2)
     with pytest.raises(ValueError, match=r"^episode_steps must be a positive integer, got 0$"):
         PlanarQuadrupedEnv(episode_steps=0)
@@ -64,7 +64,7 @@ def test_library_entry_points_use_the_shared_wording():
         build_model(stiffness_scale=math.nan)
     with pytest.raises(ValueError, match=r"^mass of torso must be a finite number > 0, got 0$"):
         build_model(body_masses={"torso": 0})
-    with pytest.raises(ValueError, match=r"^target_speed must be a finite number >= 0, got True$"):
+    with pytest.raises(ValueError, match=r"^target_speed must be a finite number >= 0 and <= 30, got True$"):
         RunConfig(target_speed=True)
-    with pytest.raises(ValueError, match=r"^seed must be an integer >= 0, got -1$"):
+    with pytest.raises(ValueError, match=r"^seed must be an integer >= 0 and <= 4294967295, got -1$"):
         RunConfig(seed=-1)

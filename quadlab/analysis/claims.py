@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from quadlab.analysis.curves import convergence, per_run_curves
+from quadlab.analysis.curves import check_pooling, convergence, per_run_curves
 from quadlab.analysis.gait_runs import gait_labels, modal_labels
 from quadlab.analysis.statistics import binomial_test, holm, permutation_p, welch_test
 from quadlab.sim.constants import G
@@ -391,25 +391,30 @@ def claims_table(
 
     The claims, with the sign the paper expects:
 
-    1. Gait specification speeds up learning (Fig. 2): per-run AUC of distance (mean of the
+    1. Gait specification speeds up learning (paper Fig. 2): per-run AUC of distance (mean of the
        learning curve), spec - none (+); steps to 90 % of the run's final distance, none - spec
        (+). A run whose smoothed curve never gets to 90 % has no steps value and is left out.
-    2. Specification imposes the intended gait (Fig. 3), with ``rollouts`` only: the gallop
+    2. Specification imposes the intended gait (paper Fig. 3), with ``rollouts`` only: the gallop
        map's runs move left and right in phase by construction (it copies the left legs'
        commands to the right legs; the row is shown, not tested, and which in-phase rhythm
        comes out, bound, pronk or pairs at different rates, is left to the gait table); the
        trot map's runs are "trot-like"; with no specification, most runs are NOT one clean
        symmetric gait (bound, pronk or trot-like).
-    3. Final distance at v3 (Fig. 4): trot - gallop (+).
-    4. Final distance at v5 (Fig. 4): gallop - trot (+).
-    5. Gallop uses less energy than trot at v3 and v5 (Fig. 4): gallop - trot (-) under the
+    3. Final distance at v3 (paper Fig. 4): trot - gallop (+).
+    4. Final distance at v5 (paper Fig. 4): gallop - trot (+).
+    5. Gallop uses less energy than trot at v3 and v5 (paper Fig. 4): gallop - trot (-) under the
        paper's energy index (Eq. 3; a sum over a fixed number of steps), energy per metre,
        index per metre and cost of transport.
-    6. More spring effect, more performance and less energy (Fig. 5): final distance max - min,
+    6. More spring effect, more performance and less energy (paper Fig. 5): final distance max - min,
        max - default and default - min (+); energy max - min (-) under the four energies.
     """
+    if not isinstance(history, pd.DataFrame):
+        raise ValueError(f"history must be a pandas DataFrame (load_history), got {type(history).__name__}")
+    if rollouts is not None and not isinstance(rollouts, Mapping):
+        raise ValueError(f"rollouts must be a mapping of run id to rollouts or None, got {type(rollouts).__name__}")
     integer("window", window)
     alpha = finite_number("alpha", alpha, above=0, below=1)
+    check_pooling(history)  # one table, one setting per condition: never two learners pooled
     rows: list[dict[str, Any]] = []
     conv = convergence(history, "distance", 0.9, window)
     none, gallop3, trot3 = "none-v3-default", "gallop-v3-default", "trot-v3-default"

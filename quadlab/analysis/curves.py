@@ -4,10 +4,16 @@ convergence (steps to a fraction of the final value, area under the curve) and l
 Every function takes the tidy history of :func:`quadlab.runs.results.load_history` (one row
 per evaluation episode: ``run_id``, ``condition``, ``seed``, ``timesteps``, ``episode`` and one
 column per metric) and returns a pandas DataFrame or a number.
+
+The ``condition`` label is short and leaves settings out (the learner, its settings); the
+history's ``condition_key`` column holds each run's exact condition. Every function that pools
+runs by condition first calls :func:`check_pooling`, which refuses (one line, naming the
+setting) to pool runs whose settings differ in anything but the seed.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -15,7 +21,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from quadlab.analysis.statistics import bootstrap_ci
+from quadlab.analysis.statistics import bootstrap_ci, t_interval
+from quadlab.runs.config import condition_differences
 from quadlab.util.validate import finite_number, integer
 
 #: Centred rolling window (in evaluations) that smooths a curve before steps-to-fraction.
@@ -23,13 +30,65 @@ SMOOTH_EVALUATIONS = 5
 #: Columns that name a run in every table.
 RUN_COLUMNS = ("run_id", "condition", "seed")
 _RUN_COLUMNS = RUN_COLUMNS
+#: The history's column of each run's exact condition (:attr:`~quadlab.runs.config.RunConfig.condition_key`).
+CONDITION_KEY = "condition_key"
+
+# --------------------------------------------------------------------------- pooling
+
+
+def check_pooling(history: pd.DataFrame, by: str | Sequence[str] = "condition", ignore: Sequence[str] = ()) -> None:
+    """Refuse to pool runs that differ in more than the seed: within each group of ``by``
+    (default: the condition label), every run must have one condition key, settings in
+    ``ignore`` aside (e.g. the target speed along an energy-speed curve).
+
+    Raises a one-line ``ValueError`` naming the group, the settings that differ and two runs.
+    A history without a ``condition_key`` column (one made by hand) is not checked."""
+    if not isinstance(history, pd.DataFrame):
+        raise ValueError(f"history must be a pandas DataFrame (load_history), got {type(history).__name__}")
+    cols = [by] if isinstance(by, str) else list(by)
+    if history.empty or CONDITION_KEY not in history.columns or "run_id" not in history.columns:
+        return
+    if any(c not in history.columns for c in cols):
+        return
+    runs = history.drop_duplicates("run_id")[["run_id", *cols, CONDITION_KEY]]
+    if ignore:
+        cache: dict[str, str] = {}
+        runs = runs.assign(**{CONDITION_KEY: [_without(k, ignore, cache) for k in runs[CONDITION_KEY]]})
+    counts = runs.groupby(cols, sort=False, dropna=False)[CONDITION_KEY].nunique()
+    if not (counts > 1).any():
+        return
+    group = counts[counts > 1].index[0]
+    values = group if isinstance(group, tuple) else (group,)
+    mask = np.logical_and.reduce([(runs[c] == v).to_numpy() for c, v in zip(cols, values)])
+    members = runs[mask]
+    a = members.iloc[0]
+    b = members[members[CONDITION_KEY] != a[CONDITION_KEY]].iloc[0]
+    diffs = condition_differences(a[CONDITION_KEY], b[CONDITION_KEY])
+    name, va, vb = diffs[0]
+    names = ", ".join(d[0] for d in diffs)
+    label = " and ".join(f"{c} {v!r}" for c, v in zip(cols, values))
+    raise ValueError(
+        f"{label} would pool runs whose settings differ in {names} ({name} is {va!r} in run {a['run_id']} and "
+        f"{vb!r} in run {b['run_id']}); analyse such runs apart (one learner, one setting per table)"
+    )
+
+
+def _without(key: str, ignore: Sequence[str], cache: dict[str, str]) -> str:
+    if key not in cache:
+        settings = {k: v for k, v in json.loads(key).items() if k not in ignore}
+        cache[key] = json.dumps(settings, sort_keys=True, separators=(",", ":"))
+    return cache[key]
+
 
 # --------------------------------------------------------------------------- curves
 
 
 def _check_metric(history: pd.DataFrame, metric: str) -> None:
+    if not isinstance(history, pd.DataFrame):
+        raise ValueError(f"history must be a pandas DataFrame (load_history), got {type(history).__name__}")
     if metric not in history.columns:
-        numeric = [c for c in history.columns if c not in {"run_id", "condition", "gait", "springs"}]
+        ignored = {"run_id", "condition", "gait", "springs", CONDITION_KEY}
+        numeric = [c for c in history.columns if c not in ignored]
         raise ValueError(f"history has no column {metric!r}; metrics: {numeric}")
 
 
@@ -73,6 +132,7 @@ def learning_curves(history: pd.DataFrame, metric: str, by: str = "condition") -
     are ``mean -+ std`` and ``n_seeds`` the number of runs averaged at that step.
     """
     columns = [by, "timesteps", "mean", "std", "lo", "hi", "n_seeds"]
+    check_pooling(history, by)
     curves = per_run_curves(history, metric)
     if by not in curves.columns and by in history.columns:
         curves = curves.merge(history[["run_id", by]].drop_duplicates(), on="run_id")
@@ -185,11 +245,17 @@ def convergence_summary(
     n_boot: int = 10_000,
     level: float = 0.95,
     seed: int = 0,
+    interval: str = "bootstrap",
 ) -> pd.DataFrame:
     """Per condition: the mean across seeds of ``final``, ``steps_to_fraction`` and ``auc``
-    with a percentile-bootstrap CI over seeds (columns ``<name>``, ``<name>_lo``,
-    ``<name>_hi``), and ``n_seeds``. Runs that never reached the fraction are left out of
-    its mean (``n_reached`` counts those that did)."""
+    with a CI over seeds (columns ``<name>``, ``<name>_lo``, ``<name>_hi``), and ``n_seeds``.
+    ``interval`` is ``"bootstrap"`` (percentile bootstrap over seeds, ``n_boot`` replicates)
+    or ``"t"`` (Student's t over the runs' values, as the analysis plan computes intervals over
+    runs; :func:`quadlab.analysis.statistics.t_interval`). Runs that never reached the
+    fraction are left out of its mean (``n_reached`` counts those that did)."""
+    if interval not in ("bootstrap", "t"):
+        raise ValueError(f"interval must be 'bootstrap' or 't', got {interval!r}")
+    check_pooling(history)
     per_run = convergence(history, metric, fraction, window)
     rows = []
     for condition, g in per_run.groupby("condition", sort=True):
@@ -199,7 +265,10 @@ def convergence_summary(
             "n_reached": int(g["steps_to_fraction"].notna().sum()),
         }
         for name in ("final", "steps_to_fraction", "auc"):
-            est, lo, hi = bootstrap_ci(g[name].to_numpy(), n_boot=n_boot, level=level, seed=seed)
+            if interval == "t":
+                est, lo, hi = t_interval(g[name].to_numpy(), level=level)
+            else:
+                est, lo, hi = bootstrap_ci(g[name].to_numpy(), n_boot=n_boot, level=level, seed=seed)
             row.update({name: est, f"{name}_lo": lo, f"{name}_hi": hi})
         rows.append(row)
     names = [f"{n}{s}" for n in ("final", "steps_to_fraction", "auc") for s in ("", "_lo", "_hi")]
@@ -262,7 +331,7 @@ def energy_during_learning(
     smooth: int = 10,
     window: int = 10,
 ) -> pd.DataFrame:
-    """Does a run's energy index peak early, then fall (the paper's reading of its Fig. 2)?
+    """Does a run's energy index peak early, then fall (the paper's reading of paper Fig. 2)?
 
     Per run, from its curves (episodes averaged per evaluation, then smoothed over a centred
     window of ``smooth`` evaluations): ``peak_at``, the step at which the smoothed energy
@@ -286,6 +355,7 @@ def energy_during_learning(
         raise ValueError(f"early must be (start, stop) with start < stop, got {early!r}")
     for metric in ("distance", "energy_index", "return"):
         _check_metric(history, metric)
+    check_pooling(history)
     evaluations = history.groupby(["condition", "seed", "timesteps"])[["distance", "energy_index", "return"]].mean()
     rows = []
     for (condition, seed), run in evaluations.groupby(level=["condition", "seed"], sort=True):

@@ -86,7 +86,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
-from quadlab.analysis.curves import final_values
+from quadlab.analysis.curves import check_pooling, final_values
+from quadlab.analysis.statistics import t_interval
 from quadlab.measure.metrics import cost_of_transport
 from quadlab.sim.constants import G
 from quadlab.util.validate import finite_number, integer
@@ -104,7 +105,7 @@ N_BOOT = 2000
 MIN_SPEEDS_FOR_FIT = 3
 #: The gaits of experiment ``energy-speed``, in the order of tables and legends.
 GAITS = ("none", "gallop", "trot")
-#: Legend names and colours (those of the paper's Fig. 2: no specification blue, trot orange,
+#: Legend names and colours (those of paper Fig. 2: no specification blue, trot orange,
 #: gallop green).
 GAIT_LABELS = {"none": "no specification", "gallop": "gallop", "trot": "trot"}
 GAIT_COLOURS = {"none": "tab:blue", "trot": "tab:orange", "gallop": "tab:green"}
@@ -254,6 +255,8 @@ def run_table(
     :func:`quadlab.measure.body.standing_hip_height`.
     """
     _check_history(history)
+    # A gait's curve pools its runs over the target speeds: nothing else may differ.
+    check_pooling(history, "gait", ignore=("target_speed",))
     window = integer("window", window)
     h = _hip_height(hip_height)
     if history.empty:
@@ -306,24 +309,6 @@ def _order(frame: pd.DataFrame, by: list[str]) -> pd.DataFrame:
 
 
 # --------------------------------------------------------------------------- per cell
-
-
-def t_interval(values: Iterable[float], level: float = 0.95) -> tuple[float, float, float]:
-    """The mean of the finite ``values`` and its ``level`` Student t interval
-    (``mean -+ t_{(1+level)/2, n-1} s / sqrt(n)``, :data:`scipy.stats.t`). One value gives
-    the value and NaN bounds, none gives three NaN."""
-    from scipy import stats
-
-    level = finite_number("level", level, above=0, below=1)
-    v = np.asarray([x for x in values if x is not None], dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(v.mean())
-    if v.size == 1:
-        return mean, math.nan, math.nan
-    half = float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
-    return mean, mean - half, mean + half
 
 
 def cell_table(

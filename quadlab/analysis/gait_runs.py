@@ -81,8 +81,9 @@ def gait_table(
     ``lag_fore_lr, lag_hind_lr, lag_fore_hind, lag_diagonal``, the mean of each lag's spread
     across strides (``spread_fore_lr`` ...), the mean ``stride_frequency``,
     ``fore_frequency``, ``hind_frequency`` and ``frequency_ratio`` (hind over fore), and
-    ``gallop_kind`` (the most common kind among its gallop episodes, "" if none galloped).
-    Runs without a configuration in ``configs`` get their condition from the run id."""
+    ``gallop_kind`` (the most common kind among its gallop episodes, "" if none galloped), and
+    ``condition_key`` (the exact condition, :attr:`~quadlab.runs.config.RunConfig.condition_key`).
+    Runs without a configuration in ``configs`` get their condition from the run id (and no key)."""
     from quadlab.measure.gait_analysis import LAG_PAIRS, LAG_SPREADS, circular_mean
     from quadlab.measure.metrics import episode_record
     from quadlab.sim.model import FEET
@@ -117,11 +118,12 @@ def gait_table(
             row[name] = _finite_mean(records, name)
         kinds = [rec["gallop_kind"] for rec in records if rec["gallop_kind"]]
         row["gallop_kind"] = _modal(kinds)[0] if kinds else ""
+        row["condition_key"] = cfg.condition_key if cfg is not None else None
         rows.append(row)
     columns = [
         "run_id", "condition", "seed", "n_episodes", "labels", "majority", "majority_fraction", "contact_rate",
         *[f"duty_{foot}" for foot in FEET], *LAG_PAIRS, *LAG_SPREADS.values(),
-        "stride_frequency", "fore_frequency", "hind_frequency", "frequency_ratio", "gallop_kind",
+        "stride_frequency", "fore_frequency", "hind_frequency", "frequency_ratio", "gallop_kind", "condition_key",
     ]  # fmt: skip
     return pd.DataFrame(rows, columns=columns)  # the same columns when no run is finished
 

@@ -392,10 +392,13 @@ def experiment_figures(
 
     names = _EXPERIMENT_FIGURES.get(experiment)
     if names is None:  # a user grid: every condition in one figure
-        write(
-            plot_learning_curves(history, list(dict.fromkeys(c.condition for c in configs)), title=str(experiment)),
-            "learning_curves",
-        )
+        from quadlab.runs.config import condition_labels
+
+        # one curve per exact condition: conditions that share a short label get longer ones
+        labels = condition_labels(configs)
+        history = history.assign(condition=history["condition_key"].map(labels))
+        order = list(dict.fromkeys(labels[c.condition_key] for c in configs))
+        write(plot_learning_curves(history, order, title=str(experiment)), "learning_curves")
         return paths
     for name in names:
         if name in _CURVE_FIGURES:

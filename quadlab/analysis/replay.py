@@ -38,6 +38,8 @@ import dataclasses
 import hashlib
 import io
 import json
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -226,7 +228,19 @@ def _manifest_checksum(folder: Path) -> str | None:
 def _attach(folder: Path, rollouts: list[Rollout]) -> list[Rollout]:
     """The rollouts with the derived file's physics-rate contacts and forces (checked)."""
     verify_physics_contacts(folder)
-    with np.load(folder / DERIVED_FILE) as z:
+    try:
+        return _attach_verified(folder, rollouts)
+    except (OSError, EOFError, KeyError, TypeError, IndexError, zipfile.BadZipFile, zlib.error) as err:
+        # a damaged file whose checksums were updated with it: say so in one line
+        raise ResultMismatch(f"{folder.name}: {DERIVED_FILE} does not read ({type(err).__name__}: {err})") from None
+    except ValueError as err:
+        if isinstance(err, ResultMismatch):
+            raise
+        raise ResultMismatch(f"{folder.name}: {DERIVED_FILE} does not read ({type(err).__name__}: {err})") from None
+
+
+def _attach_verified(folder: Path, rollouts: list[Rollout]) -> list[Rollout]:
+    with np.load(folder / DERIVED_FILE, allow_pickle=False) as z:
         n = int(z["n"])
         if n != len(rollouts):
             raise ResultMismatch(f"{folder.name}: {DERIVED_FILE} holds {n} episodes, rollouts.npz {len(rollouts)}")

@@ -236,6 +236,24 @@ class WelchResult(NamedTuple):
     n_b: int
 
 
+def t_interval(values: Iterable[float], level: float = 0.95) -> tuple[float, float, float]:
+    """The mean of the finite ``values`` and its ``level`` Student t interval
+    (``mean -+ t_{(1+level)/2, n-1} s / sqrt(n)``, :data:`scipy.stats.t`). One value gives
+    the value and NaN bounds, none gives three NaN."""
+    from scipy import stats
+
+    level = finite_number("level", level, above=0, below=1)
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(v.mean())
+    if v.size == 1:
+        return mean, math.nan, math.nan
+    half = float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return mean, mean - half, mean + half
+
+
 def _check_level(level: float) -> float:
     return finite_number("level", level, above=0, below=1)
 

@@ -87,9 +87,11 @@ def lagging_runs(history: pd.DataFrame, metric: str = "distance", fraction: floa
     condition_median, share`` (of the median), lowest share first. The plan keeps such runs in
     every test (no seed is replaced); this says which they are, since a t-test on a few runs
     feels one of them."""
+    from quadlab.analysis.curves import check_pooling
     from quadlab.util.validate import finite_number
 
     fraction = finite_number("fraction", fraction, above=0, below=1)
+    check_pooling(history)
     finals = per_run_final(history, metrics=(metric,))
     columns = ["run_id", "condition", "seed", metric, "condition_median", "share"]
     if finals.empty:
@@ -110,6 +112,9 @@ def final_table(
     left out): ``seeds`` and, for each metric, the mean across seeds of the per-run final
     values (:func:`per_run_final`) and their sample standard deviation (``<metric> sd``;
     NaN with one seed)."""
+    from quadlab.analysis.curves import check_pooling
+
+    check_pooling(history)
     per_run = per_run_final(history, metrics, window)
     order = list(conditions) if conditions is not None else list(dict.fromkeys(per_run["condition"]))
     rows = []
@@ -141,11 +146,17 @@ def _with_ci(est: float, lo: float, hi: float, digits: int) -> str:
 
 
 def convergence_table(
-    history: pd.DataFrame, metric: str = "distance", labels: Mapping[str, str] | None = None, **kwargs: Any
+    history: pd.DataFrame,
+    metric: str = "distance",
+    labels: Mapping[str, str] | None = None,
+    interval: str = "t",
+    **kwargs: Any,
 ) -> pd.DataFrame:
     """:func:`quadlab.analysis.convergence_summary <quadlab.analysis.curves.convergence_summary>`
     as a table to read: one row per condition (named by ``labels`` when given), each estimate
-    written "mean [95 % CI]".
+    written "mean [95 % CI]". The interval is Student's t over the runs' values by default
+    (``interval="t"``, as the analysis plan computes intervals over runs; a percentile
+    bootstrap of three runs is too narrow); ``interval="bootstrap"`` gives the bootstrap.
 
     Columns: ``seeds``, ``reached 90 %`` (seeds whose smoothed curve got there),
     ``steps to 90 %``, ``AUC`` (mean of the curve over training) and ``final`` (mean of the
@@ -153,7 +164,7 @@ def convergence_table(
     """
     from quadlab.analysis import convergence_summary
 
-    summary = convergence_summary(history, metric, **kwargs)
+    summary = convergence_summary(history, metric, interval=interval, **kwargs)
     columns = ["seeds", "reached 90 %", "steps to 90 %", f"AUC ({metric})", f"final ({metric})"]
     rows = {}
     for _, r in summary.iterrows():
@@ -262,6 +273,9 @@ def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
         raise ValueError(
             f"gait table lacks columns {sorted(missing)}; expected the output of quadlab.analysis.gait_table"
         )
+    from quadlab.analysis.curves import check_pooling
+
+    check_pooling(gaits)
     lines = []
     for condition, g in gaits.groupby("condition", sort=False):
         labels = [lab.strip() for text in g["labels"] for lab in str(text).split(",") if lab.strip()]
@@ -329,13 +343,32 @@ def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
     return {name: int((v == name).sum()) for name in VERDICTS}
 
 
-def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -> pd.DataFrame:
+def _opposite_directions(rows: Sequence[Any], alpha: float) -> bool:
+    """Whether claims rows of several learners (one per learner, all "not resolved") put their
+    effects on opposite sides of the null, with an uncorrected p below ``alpha`` in at least one."""
+    if {r["verdict"] for r in rows} != {"not resolved"}:
+        return False
+    sides = {
+        int(np.sign(r["effect"] - r.get("null", 0.0)))
+        for r in rows
+        if isinstance(r["effect"], (int, float)) and math.isfinite(r["effect"])
+    }
+    p_values = [r.get("p", math.nan) for r in rows]
+    pointed = any(isinstance(p, (int, float)) and math.isfinite(p) and p < alpha for p in p_values)
+    return sides >= {1, -1} and pointed
+
+
+def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3, alpha: float = 0.05) -> pd.DataFrame:
     """The same claims judged for several learners (name -> a :func:`~quadlab.analysis.claims.claims_table` of its
     runs), one row per claim and measure: for each learner ``<name> effect [95 % CI]``,
     ``<name> runs``, ``<name> p (Holm)`` and ``<name> verdict``, then ``learners agree``:
-    "yes" when every learner has the same verdict, "no" otherwise. Each learner's table is
-    its own Holm family, so a learner with more seeds can resolve what another cannot; a
-    claim missing from one learner's table shows as "no data" there."""
+    "no" when the verdicts differ, "same verdict, opposite directions" when no learner
+    resolves the row but their effects lie on opposite sides of the null with an uncorrected
+    p below ``alpha`` in at least one (the rows :func:`describe_learner_differences` names, so
+    the column and that list never disagree), "no data" when none has data, and "yes"
+    otherwise. Each learner's table is its own Holm family, so a learner with more seeds can
+    resolve what another cannot; a claim missing from one learner's table shows as "no data"
+    there."""
     if not claims:
         raise ValueError("claims must name at least one learner's claims table")
     keys = ["claim", "metric"]
@@ -349,7 +382,16 @@ def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3) -
     side = pd.concat(frames, axis=1).reindex(pd.MultiIndex.from_tuples(order, names=keys))
     verdicts = side[[f"{name} verdict" for name in claims]].fillna("no data")
     side[[f"{name} verdict" for name in claims]] = verdicts
-    side["learners agree"] = np.where(verdicts.nunique(axis=1) == 1, "yes", "no")
+    # no learner with data is no agreement either
+    nothing = (verdicts == "no data").all(axis=1)
+    agree = np.where(nothing, "no data", np.where(verdicts.nunique(axis=1) == 1, "yes", "no")).astype(object)
+    indexed = {name: table.set_index(keys) for name, table in claims.items()}
+    for i, key in enumerate(side.index):
+        if agree[i] != "yes" or not all(key in t.index for t in indexed.values()):
+            continue
+        if _opposite_directions([t.loc[key] for t in indexed.values()], alpha):
+            agree[i] = "same verdict, opposite directions"
+    side["learners agree"] = agree
     return side
 
 
@@ -366,16 +408,16 @@ def describe_learner_differences(claims: Mapping[str, pd.DataFrame], alpha: floa
     tables = {name: table.set_index(keys) for name, table in claims.items()}
     order = list(dict.fromkeys(k for table in claims.values() for k in zip(table["claim"], table["metric"])))
     lines = []
+    compared = 0
     for key in order:
         rows = {name: table.loc[key] for name, table in tables.items() if key in table.index}
         if len(rows) < len(tables) or any(r["verdict"] == "no data" for r in rows.values()):
             continue
+        compared += 1
         verdicts = {r["verdict"] for r in rows.values()}
-        sides = {int(np.sign(r["effect"] - r["null"])) for r in rows.values() if math.isfinite(r["effect"])}
-        pointed = any(math.isfinite(r["p"]) and r["p"] < alpha for r in rows.values())
         if len(verdicts) > 1:
             why = "different verdicts"
-        elif verdicts == {"not resolved"} and sides >= {1, -1} and pointed:
+        elif _opposite_directions(list(rows.values()), alpha):
             why = "opposite directions, neither resolved after the correction"
         else:
             continue
@@ -386,8 +428,10 @@ def describe_learner_differences(claims: Mapping[str, pd.DataFrame], alpha: floa
         ]
         comparison = next(iter(rows.values()))["comparison"]
         lines.append(f"{key[0]} ({key[1]}; {comparison}): {' against '.join(parts)}; {why}.")
-    if not lines:
-        names = " and ".join(claims)
+    names = " and ".join(claims)
+    if not compared:  # "agree on every row with data" would be true of no rows at all
+        lines.append(f"{names} cannot be compared: no row of the claims has data for every one of them.")
+    elif not lines:
         lines.append(
             f"{names} agree on every row with data: the same verdict everywhere, and no effects "
             f"on opposite sides with an uncorrected p below {alpha:g}."
@@ -542,12 +586,13 @@ def learner_table(
     across runs; ``reach_min_lo``/``_hi``: the fastest and slowest; NaN where none did).
     ``histories`` maps a learner's name to its tidy history (:func:`quadlab.runs.results.load_history`).
     """
-    from quadlab.analysis.curves import time_to_reach
+    from quadlab.analysis.curves import check_pooling, time_to_reach
 
     rows = []
     for name, history in histories.items():
         if history.empty:
             continue
+        check_pooling(history)
         finals = per_run_final(history, ("distance", "return", "energy_index"), window)
         reach = time_to_reach(history, metres)
         for condition in conditions if conditions is not None else sorted(history["condition"].unique()):

@@ -214,8 +214,22 @@ def save_rollouts(rollouts: list[Rollout], path: str | Path) -> None:
 
 
 def load_rollouts(path: str | Path) -> list[Rollout]:
-    """Load rollouts saved by :func:`save_rollouts`."""
-    with np.load(path) as z:
-        n = int(z["n"])
-        names = {k.split("/", 1)[1] for k in z.files if "/" in k}
-        return [Rollout.from_arrays({k: z[f"{i}/{k}"] for k in names}) for i in range(n)]
+    """Load rollouts saved by :func:`save_rollouts`.
+
+    A file that does not read as such (not a zip, cut short, missing arrays, arrays of the
+    wrong shape: a checksum updated over a damaged file says nothing about its content)
+    raises a one-line ``ValueError`` naming the file; a missing one ``FileNotFoundError``."""
+    import zipfile
+    import zlib
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            n = int(z["n"])
+            names = {k.split("/", 1)[1] for k in z.files if "/" in k}
+            return [Rollout.from_arrays({k: z[f"{i}/{k}"] for k in names}) for i in range(n)]
+    except FileNotFoundError:
+        raise
+    except (OSError, EOFError, ValueError, KeyError, TypeError, IndexError, zipfile.BadZipFile, zlib.error) as err:
+        text = str(err).strip().splitlines()
+        why = f"{type(err).__name__}: {text[0]}" if text else type(err).__name__
+        raise ValueError(f"{path} does not read as recorded rollouts ({why})") from None

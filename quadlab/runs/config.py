@@ -5,6 +5,15 @@ from its content). Every field is checked when the configuration is made, so a b
 refused with its name and the allowed range before any training starts, and every value is
 stored in one canonical form (floats as ``float``, integers as ``int``, masses sorted by
 body), so equal settings written differently (``5`` and ``5.0``) are one run with one id.
+Settings that do not change the run are stored at their defaults, so they do not change its
+id either: the other learner's settings (:data:`LEARNER_SETTINGS`), and a default spelled out
+(``gait_delay=15`` for ``delayed-gallop``).
+
+A *condition* is every setting of a run but its seed, exactly: :attr:`RunConfig.condition_key`.
+Analysis groups runs by it and refuses to pool runs whose keys differ. The label
+:attr:`RunConfig.condition` (``gallop-v3-default``) is for people: short, and without the
+learner and its settings; :func:`condition_labels` makes labels that tell apart every
+condition of a list.
 """
 
 from __future__ import annotations
@@ -13,18 +22,18 @@ import dataclasses
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from quadlab.sim.constants import BODY_NAMES
+from quadlab.sim.constants import BODY_NAMES, MAX_ENERGY_WEIGHT, MAX_TARGET_SPEED
 from quadlab.sim.env import PlanarQuadrupedEnv
-from quadlab.sim.gaits import GAITS, MAX_GAIT_DELAY
+from quadlab.sim.gaits import DEFAULT_GAIT_DELAY, GAITS, MAX_GAIT_DELAY
 from quadlab.sim.model import MAX_DAMPING_SCALE, MAX_STIFFNESS_SCALE, SPRING_CONDITIONS
 from quadlab.util.quick import is_quick
-from quadlab.util.validate import finite_number, integer
+from quadlab.util.validate import decimal_text, finite_number, integer
 
 #: The metric columns of a run's evaluation history (one row per evaluation episode).
 HISTORY_METRICS = (
@@ -62,10 +71,10 @@ BUDGET_DEFAULTS: dict[str, dict[str, int]] = {
 #: The float fields and their allowed ranges (the bounds of :func:`~quadlab.util.validate.finite_number`).
 FLOAT_RANGES: dict[str, dict[str, float]] = {
     # the scales' upper bounds: where the integrator stays stable (measured, see quadlab.sim.model)
-    "target_speed": {"minimum": 0},
+    "target_speed": {"minimum": 0, "maximum": MAX_TARGET_SPEED},
     "stiffness_scale": {"minimum": 0, "maximum": MAX_STIFFNESS_SCALE},
     "damping_scale": {"minimum": 0, "maximum": MAX_DAMPING_SCALE},
-    "energy_weight": {"minimum": 0},
+    "energy_weight": {"minimum": 0, "maximum": MAX_ENERGY_WEIGHT},
     "learning_rate": {"above": 0},
     "gamma": {"above": 0, "maximum": 1},
     "tau": {"above": 0, "maximum": 1},
@@ -91,6 +100,30 @@ INT_MINIMA: dict[str, int] = {
     "ppo_batch_size": 2,
     "ppo_epochs": 1,
 }
+#: Largest seed: NumPy's global seeding, which Stable-Baselines3 uses, takes seeds below 2**32.
+MAX_SEED = 2**32 - 1
+#: The integer fields with a largest allowed value.
+INT_MAXIMA: dict[str, int] = {"seed": MAX_SEED}
+#: The settings only one learner reads. The other learner's are stored at their defaults: they
+#: do not change the run, so they must not change its id (a SAC run with ``ppo_n_envs=8`` is
+#: the SAC run with the default 16).
+LEARNER_SETTINGS: dict[str, tuple[str, ...]] = {
+    "sac": ("batch_size", "buffer_size", "learning_starts", "gradient_steps", "tau", "hidden", "ent_coef"),
+    "ppo": (
+        "ppo_n_envs",
+        "ppo_n_steps",
+        "ppo_batch_size",
+        "ppo_epochs",
+        "ppo_gae_lambda",
+        "ppo_clip_range",
+        "ppo_ent_coef",
+        "ppo_log_std_init",
+        "ppo_hidden",
+    ),
+}
+#: Longest run id: it names a folder, a lock file ``.<id>.lock`` and a temporary folder
+#: ``.<id>.tmp-<pid>``, and a file name may have at most 255 bytes.
+MAX_RUN_ID = 200
 _ENT_COEF_ALLOWED = "'auto', 'auto_<initial value > 0>' or a finite number > 0"
 
 
@@ -102,7 +135,7 @@ class RunConfig:
     gait: str = "none"
     """Gait map, one of :data:`quadlab.sim.gaits.GAITS`."""
     target_speed: float = 3.0
-    """Speed the reward asks for, m/s (finite, >= 0)."""
+    """Speed the reward asks for, m/s (finite, >= 0 and <= 30)."""
     springs: str = "default"
     """Joint-spring condition: ``"min"``, ``"default"`` or ``"max"``."""
     stiffness_scale: float = 1.0
@@ -112,13 +145,14 @@ class RunConfig:
     body_masses: tuple[tuple[str, float], ...] = ()
     """New masses in kg (> 0) by body name; a dict is accepted and stored as sorted pairs."""
     gait_delay: int | None = None
-    """Delay in control steps (>= 0) of gait ``"delayed-gallop"`` only; None: its default."""
+    """Delay in control steps (>= 0) of gait ``"delayed-gallop"`` only; None: its default (15,
+    which is stored as None)."""
     energy_weight: float = 0.1
-    """Weight of the energy penalty in the reward (finite, >= 0)."""
+    """Weight of the energy penalty in the reward (finite, >= 0 and <= 100)."""
     episode_steps: int = 1000
     """Control steps per episode."""
     seed: int = 0
-    """Seed of the learner and the training environment (>= 0)."""
+    """Seed of the learner and the training environment (>= 0 and < 2**32)."""
     # -- learner and budget --
     algo: str = "sac"
     """The learner, one of :data:`ALGOS`: ``"sac"`` (the paper's) or ``"ppo"`` (fast)."""
@@ -152,7 +186,8 @@ class RunConfig:
     ent_coef: str | float = "auto"
     """Entropy coefficient: ``"auto"`` (tuned, starting at 1), ``"auto_0.1"`` (tuned, starting
     at 0.1) or a fixed number > 0, as Stable-Baselines3 accepts."""
-    # -- PPO (used when algo == "ppo"; learning_rate and gamma are shared with SAC) --
+    # -- PPO (used when algo == "ppo"; learning_rate and gamma are shared with SAC; with SAC
+    # these are stored at their defaults, as SAC's own are with PPO) --
     ppo_n_envs: int = 16
     """Environments stepped together in one process (one ``DummyVecEnv``)."""
     ppo_n_steps: int = 256
@@ -187,7 +222,7 @@ class RunConfig:
         for name, bounds in FLOAT_RANGES.items():
             clean[name] = finite_number(name, getattr(self, name), **bounds) + 0.0  # + 0.0: -0.0 is 0.0
         for name, minimum in INT_MINIMA.items():
-            clean[name] = integer(name, getattr(self, name), minimum=minimum)
+            clean[name] = integer(name, getattr(self, name), minimum=minimum, maximum=INT_MAXIMA.get(name))
         clean["body_masses"] = _body_masses(self.body_masses)
         clean["hidden"] = _hidden(self.hidden)
         clean["ppo_hidden"] = _hidden(self.ppo_hidden, "ppo_hidden")
@@ -201,6 +236,12 @@ class RunConfig:
             clean["gait_delay"] = integer("gait_delay", self.gait_delay, minimum=0)
             if clean["gait_delay"] > MAX_GAIT_DELAY:
                 raise ValueError(f"gait_delay must be an integer >= 0 and <= {MAX_GAIT_DELAY}, got {self.gait_delay!r}")
+            if clean["gait_delay"] == DEFAULT_GAIT_DELAY:  # the default spelled out: the same run
+                clean["gait_delay"] = None
+        # The other learner's settings do not change the run: checked above, stored at defaults.
+        for learner_name, names in LEARNER_SETTINGS.items():
+            if learner_name != clean["algo"]:
+                clean.update({name: _FIELD_DEFAULTS[name] for name in names})
         # Settings that only make sense together: an evaluation before the end (else the run
         # has no learning curve), and a buffer that holds a batch.
         if clean["eval_every"] > clean["total_steps"]:
@@ -241,26 +282,37 @@ class RunConfig:
 
     @property
     def condition(self) -> str:
-        """The experimental condition without the seed, e.g. ``gallop-v3-default``."""
-        speed = f"{self.target_speed:g}"
+        """A short label of the condition for people, e.g. ``gallop-v3-default``: the gait, the
+        target speed, the springs, and where set, the scales, masses, delay and energy weight
+        (numbers written exactly: 3.1 and float32(3.1) get two labels). It leaves out the
+        learner and its settings; group runs by :attr:`condition_key`."""
         extra = ""
         if self.stiffness_scale != 1 or self.damping_scale != 1:
-            extra += f"-k{self.stiffness_scale:g}-c{self.damping_scale:g}"
+            extra += f"-k{_number(self.stiffness_scale)}-c{_number(self.damping_scale)}"
         if self.body_masses:
-            extra += "-m" + "_".join(f"{k}{v:g}" for k, v in self.body_masses)
+            extra += "-m" + "_".join(f"{k}{_number(v)}" for k, v in self.body_masses)
         if self.gait_delay is not None:
             extra += f"-d{self.gait_delay}"
-        return f"{self.gait}-v{speed}-{self.springs}{extra}"
+        if self.energy_weight != _FIELD_DEFAULTS["energy_weight"]:
+            extra += f"-e{_number(self.energy_weight)}"
+        return f"{self.gait}-v{_number(self.target_speed)}-{self.springs}{extra}"
+
+    @property
+    def condition_key(self) -> str:
+        """The condition exactly: every setting but the seed that differs from its default, as
+        canonical JSON. Two runs have one key if and only if they differ in the seed alone."""
+        changed = {k: v for k, v in _changed_settings(self).items() if k != "seed"}
+        return json.dumps(changed, sort_keys=True, separators=(",", ":"))
 
     @property
     def run_id(self) -> str:
         """Readable and stable: condition, seed, and a hash of every setting that differs
-        from its default (so adding a new setting later keeps the ids of existing runs)."""
-        base = _DEFAULTS.to_dict()
-        changed = {k: v for k, v in self.to_dict().items() if v != base[k]}
-        digest = hashlib.sha256(json.dumps(changed, sort_keys=True).encode()).hexdigest()[:8]
+        from its default (so adding a new setting later keeps the ids of existing runs).
+        At most :data:`MAX_RUN_ID` characters: a longer label is cut (the hash tells apart)."""
+        digest = hashlib.sha256(json.dumps(_changed_settings(self), sort_keys=True).encode()).hexdigest()[:8]
         learner = "" if self.algo == "sac" else f"{self.algo}-"  # SAC's ids are the shipped ones
-        return f"{learner}{self.condition}-s{self.seed}-{digest}"
+        head, tail = f"{learner}{self.condition}", f"-s{self.seed}-{digest}"
+        return f"{head[: MAX_RUN_ID - len(tail)]}{tail}"
 
     def env_kwargs(self) -> dict[str, Any]:
         return {
@@ -338,11 +390,9 @@ def _ent_coef(value: Any) -> str | float:
         if value == "auto":
             return value
         if value.startswith("auto_"):
-            try:
-                start = float(value[len("auto_") :])
-            except ValueError:
-                start = math.nan
-            if math.isfinite(start) and start > 0:
+            # decimal_text, not float(): float("1_0") is 10
+            start = decimal_text(value[len("auto_") :])
+            if start is not None and math.isfinite(start) and start > 0:
                 # "auto_1" is SB3's "auto"; one spelling per starting value keeps one id per run
                 return "auto" if start == 1 else f"auto_{start!r}"
     elif isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)):
@@ -351,6 +401,50 @@ def _ent_coef(value: Any) -> str | float:
     raise ValueError(f"ent_coef must be {_ENT_COEF_ALLOWED}, got {value!r}")
 
 
+def _number(x: float) -> str:
+    """``x`` short where that is exact (``3``, ``0.1``), else in full (``3.0999999046325684``)."""
+    short = f"{x:g}"
+    return short if float(short) == x else repr(x)
+
+
+def _changed_settings(cfg: RunConfig) -> dict[str, Any]:
+    base = _DEFAULTS.to_dict()
+    return {k: v for k, v in cfg.to_dict().items() if v != base[k]}
+
+
+def condition_differences(key_a: str, key_b: str) -> list[tuple[str, Any, Any]]:
+    """The settings in which two :attr:`~RunConfig.condition_key` values differ, as
+    ``(name, value in a, value in b)``, sorted by name."""
+    base = {k: v for k, v in _DEFAULTS.to_dict().items() if k != "seed"}
+    a, b = {**base, **json.loads(key_a)}, {**base, **json.loads(key_b)}
+    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+
+
+def condition_labels(configs: Iterable[RunConfig]) -> dict[str, str]:
+    """A label for each condition of ``configs`` (condition key -> label), one per condition:
+    :attr:`RunConfig.condition`, and where conditions share it, the settings that tell them
+    apart in brackets, e.g. ``gallop-v3-default [algo=ppo, total_steps=2000000]``."""
+    groups: dict[str, dict[str, dict[str, Any]]] = {}
+    for cfg in configs:
+        groups.setdefault(cfg.condition, {})[cfg.condition_key] = cfg.to_dict()
+    labels = {}
+    for label, conditions in groups.items():
+        settings = list(conditions.values())
+        differ = [n for n in settings[0] if n != "seed" and len({_setting_text(d[n]) for d in settings}) > 1]
+        for key, d in conditions.items():
+            labels[key] = (
+                label
+                if len(conditions) == 1
+                else f"{label} [{', '.join(f'{n}={_setting_text(d[n])}' for n in differ)}]"
+            )
+    return labels
+
+
+def _setting_text(value: Any) -> str:
+    return value if isinstance(value, str) else json.dumps(value, sort_keys=True)
+
+
+_FIELD_DEFAULTS: dict[str, Any] = {f.name: f.default for f in dataclasses.fields(RunConfig)}
 _DEFAULTS = RunConfig()
 
 

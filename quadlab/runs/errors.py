@@ -29,4 +29,21 @@ def check_made_by(folder: str | Path, algo: str) -> None:
     """Refuse a result folder whose manifest says another learner than ``algo`` made it."""
     path = Path(folder) / "manifest.json"
     if path.is_file():
-        refuse_other_learner(folder, learner_of(json.loads(path.read_text()).get("config", {})), algo)
+        try:
+            manifest = json.loads(path.read_text())
+        except (ValueError, RecursionError) as err:  # RecursionError: JSON nested too deeply
+            raise ResultMismatch(f"{path} does not read as a manifest ({type(err).__name__})") from None
+        config = manifest.get("config", {}) if isinstance(manifest, dict) else {}
+        refuse_other_learner(folder, learner_of(config), algo)
+
+
+def config_of_folder(folder: str | Path) -> Any:
+    """The :class:`~quadlab.runs.config.RunConfig` a result folder's manifest records (for
+    loaders called without one); :class:`ResultMismatch` if it does not read."""
+    from quadlab.runs.config import RunConfig
+
+    path = Path(folder) / "manifest.json"
+    try:
+        return RunConfig.from_dict(json.loads(path.read_text(encoding="utf-8"))["config"])
+    except (OSError, ValueError, KeyError, TypeError, RecursionError) as err:
+        raise ResultMismatch(f"{Path(folder).name}: its manifest's configuration does not load ({err})") from None

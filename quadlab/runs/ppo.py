@@ -26,21 +26,32 @@ minibatches of 512, 10 epochs, GAE lambda 0.95, clip 0.2, no entropy bonus, init
   finishes in 8-9 minutes alone on a core of the 2-core machine (README, Benchmarks).
 
 The observation statistics are part of the policy: a PPO result folder holds them beside the
-network (``normalization.npz``, plain arrays; and ``vecnormalize.pkl``, SB3's own format), and
+network (``normalization.npz``: ``mean``, ``var``, ``count``, ``clip_obs``, ``epsilon``), and
 :class:`NormalizedPolicy` applies them wherever the policy is evaluated, rendered or loaded.
-In plain SB3::
+Nothing is stored as a pickle (see :mod:`quadlab.util.safe_files`): ``policy.pt`` is the
+``ActorCriticPolicy``'s ``state_dict`` (tensors only, read with ``torch.load(weights_only=True)``),
+and a checkpoint holds the weights, the optimiser and the ``VecNormalize`` statistics as
+tensors, arrays and JSON. In plain SB3, the policy is built with the run's architecture (its
+manifest's ``policy`` entry: ``config.ppo_hidden`` and ``config.ppo_log_std_init``) and given
+the weights; the observation is normalised as ``VecNormalize`` does::
 
+    import numpy as np, torch
     from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-    policy = ActorCriticPolicy.load("policy.pt")
-    venv = VecNormalize.load("vecnormalize.pkl", DummyVecEnv([make_env]))
-    venv.training, venv.norm_reward = False, False
-    action, _ = policy.predict(venv.normalize_obs(obs), deterministic=True)
+    from quadlab.runs.config import RunConfig, make_env
+
+    cfg = RunConfig.from_dict(manifest["config"])
+    env = make_env(cfg)
+    policy = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 0.0,
+                               net_arch={"pi": list(cfg.ppo_hidden), "vf": list(cfg.ppo_hidden)},
+                               log_std_init=cfg.ppo_log_std_init)
+    policy.load_state_dict(torch.load("policy.pt", weights_only=True))
+    z = np.load("normalization.npz")
+    obs_n = np.clip((obs - z["mean"]) / np.sqrt(z["var"] + z["epsilon"]), -z["clip_obs"], z["clip_obs"])
+    action, _ = policy.predict(obs_n.astype(np.float32), deterministic=True)
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -48,11 +59,15 @@ import gymnasium as gym
 import numpy as np
 
 from quadlab.runs.config import RunConfig, make_env
-from quadlab.runs.errors import check_made_by
+from quadlab.runs.errors import ResultMismatch, check_made_by, config_of_folder
+from quadlab.runs.model_state import counters, load_model_state, save_model_state, set_counters
 from quadlab.util.io import atomic_write_json
+from quadlab.util.safe_files import UnsafeFile, load_npz, read_json
 
 #: Files of a PPO run's final policy inside its result folder.
-POLICY_FILES = ("policy.pt", "normalization.npz", "vecnormalize.pkl")
+POLICY_FILES = ("policy.pt", "normalization.npz")
+#: Files of a PPO checkpoint besides its history and its ``state.json``.
+CHECKPOINT_FILES = ("model.pt", "resume.json", "resume.npz")
 
 
 def _plain_gaussian(policy: Any) -> bool:
@@ -229,11 +244,48 @@ def current_policy(model: Any) -> NormalizedPolicy:
 # -- result folders -----------------------------------------------------------------------
 
 
+def _net_arch(cfg: RunConfig) -> dict[str, list[int]]:
+    return {"pi": list(cfg.ppo_hidden), "vf": list(cfg.ppo_hidden)}
+
+
+def build_policy(cfg: RunConfig):
+    """A new SB3 ``ActorCriticPolicy`` of the run's architecture (the weights to be loaded
+    into it), built without drawing from torch's global generator."""
+    import torch
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    env = make_env(cfg)
+    with torch.random.fork_rng(devices=[]):
+        policy = ActorCriticPolicy(
+            env.observation_space,
+            env.action_space,
+            lambda _: cfg.learning_rate,
+            net_arch=_net_arch(cfg),
+            log_std_init=cfg.ppo_log_std_init,
+        )
+    env.close()
+    return policy
+
+
+def policy_spec(cfg: RunConfig) -> dict[str, Any]:
+    """How ``policy.pt`` and ``normalization.npz`` are read back, as the manifest records it."""
+    return {
+        "file": "policy.pt",
+        "holds": "state_dict of stable_baselines3.common.policies.ActorCriticPolicy",
+        "read_with": "torch.load(path, weights_only=True)",
+        "net_arch": _net_arch(cfg),
+        "log_std_init": cfg.ppo_log_std_init,
+        "normalization": "normalization.npz: clip((obs - mean) / sqrt(var + epsilon), -clip_obs, clip_obs)",
+    }
+
+
 def save_policy(model: Any, folder: Path) -> None:
     """Write the final policy (``POLICY_FILES``) into a result folder being assembled."""
+    from quadlab.util.safe_files import save_tensors
+
     folder = Path(folder)
     venv = model.get_env()
-    model.policy.save(str(folder / "policy.pt"))
+    save_tensors({k: v.detach().clone() for k, v in model.policy.state_dict().items()}, folder / "policy.pt")
     rms = venv.obs_rms
     np.savez(
         folder / "normalization.npz",
@@ -243,33 +295,58 @@ def save_policy(model: Any, folder: Path) -> None:
         clip_obs=np.float64(venv.clip_obs),
         epsilon=np.float64(venv.epsilon),
     )
-    venv.save(str(folder / "vecnormalize.pkl"))
 
 
-def load_policy(folder: Path) -> NormalizedPolicy:
+def load_normalization(path: Path, obs_dim: int) -> dict[str, Any]:
+    """``normalization.npz``'s statistics, checked: finite, the observation's size, a positive
+    spread. Raises :class:`~quadlab.util.safe_files.UnsafeFile` (one line)."""
+    z = load_npz(path)
+    missing = sorted({"mean", "var", "clip_obs", "epsilon"} - set(z))
+    if missing:
+        raise UnsafeFile(f"{path.name} has no {', '.join(missing)}")
+    mean, var = np.asarray(z["mean"], dtype=np.float64), np.asarray(z["var"], dtype=np.float64)
+    clip_obs, epsilon = (np.asarray(z[k], dtype=np.float64) for k in ("clip_obs", "epsilon"))
+    if mean.shape != (obs_dim,) or var.shape != (obs_dim,) or clip_obs.shape != () or epsilon.shape != ():
+        raise UnsafeFile(f"{path.name}: mean and var must have shape ({obs_dim},), clip_obs and epsilon be scalars")
+    if not (np.isfinite(mean).all() and np.isfinite(var).all() and (var >= 0).all()):
+        raise UnsafeFile(f"{path.name}: mean and var must be finite and var >= 0")
+    if not (np.isfinite(clip_obs) and clip_obs > 0 and np.isfinite(epsilon) and epsilon > 0):
+        raise UnsafeFile(f"{path.name}: clip_obs and epsilon must be finite and > 0")
+    return {"mean": mean, "var": var, "clip_obs": float(clip_obs), "epsilon": float(epsilon)}
+
+
+def load_policy(folder: Path, cfg: RunConfig | None = None) -> NormalizedPolicy:
     """The final policy of a PPO result folder, with its observation normalisation."""
-    from stable_baselines3.common.policies import ActorCriticPolicy
+    from quadlab.runs.model_state import load_state_dict_into
 
     folder = Path(folder)
     check_made_by(folder, "ppo")
-    policy = ActorCriticPolicy.load(str(folder / "policy.pt"), device="cpu")
-    with np.load(folder / "normalization.npz") as z:
-        return NormalizedPolicy(policy, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]))
+    cfg = cfg if cfg is not None else config_of_folder(folder)
+    policy = build_policy(cfg)
+    load_state_dict_into(policy, folder / "policy.pt", folder.name)
+    try:
+        norm = load_normalization(folder / "normalization.npz", policy.observation_space.shape[0])
+    except UnsafeFile as err:
+        raise ResultMismatch(f"{folder.name}: {err}") from None
+    return NormalizedPolicy(policy, norm["mean"], norm["var"], norm["clip_obs"], norm["epsilon"])
 
 
 # -- exact checkpoints --------------------------------------------------------------------
 
+#: The ``VecNormalize`` statistics a checkpoint keeps (its settings come from the configuration).
+_RMS = ("obs_rms", "ret_rms")
+
 
 def save_state(model: Any, folder: Path) -> None:
-    """Everything besides ``model.zip`` that a resumed run needs to go on exactly: the
-    normalisation statistics and discounted returns, every environment's state, the last
-    observations and episode starts, and the random generators. Taken at the start of a
-    rollout, when the rollout buffer is empty."""
+    """Everything a resumed run needs to go on exactly: the weights and the optimiser
+    (``model.pt``), the normalisation statistics and discounted returns, every environment's
+    state, the last observations and episode starts, and the random generators. Taken at the
+    start of a rollout, when the rollout buffer is empty."""
     import torch
 
     folder = Path(folder)
+    save_model_state(model, folder / "model.pt")
     venv = model.get_env()
-    venv.save(str(folder / "vecnormalize.pkl"))
     envs = [e.unwrapped.get_state() for e in venv.venv.envs]
     kind, keys, pos, has_gauss, cached = np.random.get_state()
     arrays: dict[str, Any] = {
@@ -279,6 +356,9 @@ def save_state(model: Any, folder: Path) -> None:
         "numpy_keys": keys,
         "torch_rng": torch.get_rng_state().numpy(),
     }
+    for name in _RMS:
+        rms = getattr(venv, name)
+        arrays.update({f"{name}_mean": rms.mean, f"{name}_var": rms.var, f"{name}_count": np.float64(rms.count)})
     for i, state in enumerate(envs):
         for name in ("physics", "warnings", "delay_line"):
             arrays[f"env{i}_{name}"] = state.pop(name)
@@ -296,6 +376,7 @@ def save_state(model: Any, folder: Path) -> None:
                 "has_gauss": int(has_gauss),
                 "cached_gaussian": float(cached),
             },
+            "counters": counters(model),
         },
     )
 
@@ -303,26 +384,32 @@ def save_state(model: Any, folder: Path) -> None:
 def load_model(folder: Path, cfg: RunConfig):
     """A PPO model resumed from a checkpoint folder written with :func:`save_state`."""
     import torch
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
 
     folder = Path(folder)
-    base = make_vec_env(cfg).venv
-    venv = VecNormalize.load(str(folder / "vecnormalize.pkl"), base)
-    model = PPO.load(folder / "model.zip", env=venv, device="cpu")
-    state = json.loads((folder / "resume.json").read_text())
-    with np.load(folder / "resume.npz") as z:
-        arrays = {name: z[name] for name in z.files}
+    venv = make_vec_env(cfg)
+    model = make_ppo(cfg, venv)
+    load_model_state(model, folder / "model.pt")
+    state = read_json(folder / "resume.json")
+    arrays = load_npz(folder / "resume.npz")
+    for name in _RMS:
+        rms = getattr(venv, name)
+        mean, var = arrays[f"{name}_mean"], arrays[f"{name}_var"]
+        if mean.shape != rms.mean.shape or var.shape != rms.var.shape:
+            raise ValueError(f"resume.npz: {name} has shape {mean.shape}, this run needs {rms.mean.shape}")
+        rms.mean, rms.var, rms.count = mean, var, float(arrays[f"{name}_count"])
+    if len(state["envs"]) != len(venv.venv.envs) or len(state["monitor"]) != len(venv.venv.envs):
+        raise ValueError(f"resume.json holds {len(state['envs'])} environments, this run has {len(venv.venv.envs)}")
     venv.returns = arrays["returns"]
-    for i, (env, env_state, monitor) in enumerate(zip(base.envs, state["envs"], state["monitor"])):
+    for i, (env, env_state, monitor) in enumerate(zip(venv.venv.envs, state["envs"], state["monitor"])):
         env.unwrapped.set_state(
             {**env_state, **{k: arrays[f"env{i}_{k}"] for k in ("physics", "warnings", "delay_line")}}
         )
         _set_monitor_state(env, monitor)
     model._last_obs = arrays["last_obs"]
     model._last_episode_starts = arrays["last_episode_starts"]
+    set_counters(model, state["counters"])
     g = state["numpy_global"]
-    # PPO.load re-seeded the global generators; put back where training had got to.
+    # Building the model re-seeded the global generators; put back where training had got to.
     np.random.set_state((g["kind"], arrays["numpy_keys"], g["pos"], g["has_gauss"], g["cached_gaussian"]))
     torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
     return model

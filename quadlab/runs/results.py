@@ -6,16 +6,25 @@ A run's folder ``<results>/<run_id>/`` holds:
 file                   content
 =====================  ==========================================================================
 ``history.csv``        the evaluation history, one row per evaluation episode
-``policy.pt``          the final deterministic policy: SB3's SAC ``Actor`` (``Actor.load`` reads
-                       it), or for PPO its ``ActorCriticPolicy`` (``ActorCriticPolicy.load``)
+``policy.pt``          the final deterministic policy's weights: the ``state_dict`` of SB3's SAC
+                       ``Actor``, or for PPO of its ``ActorCriticPolicy`` (tensors only, read with
+                       ``torch.load(weights_only=True)``; the manifest's ``policy`` entry says how)
 ``normalization.npz``  PPO only: the observation statistics the policy was trained with
-``vecnormalize.pkl``   PPO only: the same statistics in SB3's own ``VecNormalize`` format
 ``rollouts.npz``       recorded evaluation episodes of the final policy (speeds, controls, joint
                        power, foot contacts and forces; see :class:`quadlab.measure.rollout.Rollout`)
 ``manifest.json``      configuration, seed, quadlab version, git commit, package versions,
-                       observation layout, learner, status, timings and the SHA-256 of every
-                       file above
+                       observation layout, learner, policy architecture, status, timings and
+                       the SHA-256 of every file above
 =====================  ==========================================================================
+
+No file is a pickle: each reads back as data (tensors, arrays, CSV, JSON), never as code (see
+:mod:`quadlab.util.safe_files`). Format 1 folders held SB3's pickles (``policy.pt`` saved by
+``policy.save``, PPO's ``vecnormalize.pkl``); :func:`verify_run` refuses them, and
+``scripts/migrate_results.py`` converts them in place without unpickling anything.
+
+The checksums guard against accidents (a file cut short, overwritten, mixed up between runs),
+not against a malicious folder: whoever can edit a file can edit ``manifest.json`` too. What
+keeps a malicious folder harmless is that nothing in it is run: every file is read as data.
 
 The folder is assembled under a temporary name and renamed when complete, so a folder with a
 run's id is always whole. :func:`verify_run` refuses a folder whose manifest does not match
@@ -42,7 +51,8 @@ from quadlab.runs.provenance import git_commit, package_versions, quadlab_versio
 from quadlab.sim.env import OBSERVATION_LAYOUT
 from quadlab.util.io import atomic_write_json, sha256
 
-FORMAT = 1
+#: Version of a result folder's layout: 2 holds no pickles (1 did; see scripts/migrate_results.py).
+FORMAT = 2
 #: The files of a SAC run (the paper's learner); :func:`run_files` gives any learner's.
 RUN_FILES = ("history.csv", "policy.pt", "rollouts.npz")
 
@@ -101,6 +111,7 @@ def write_run(
         "observation_layout": list(OBSERVATION_LAYOUT),
         "action_dim": int(model.action_space.shape[0]),
         "learner": cfg.algo,
+        "policy": learner(cfg.algo).policy_spec(cfg),
         "history_rows": len(frame),
         "final_evaluation": final_metrics,
         "timings": timings,
@@ -147,6 +158,8 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
         raise ResultMismatch(f"{path} cannot be read ({err.strerror})") from None
     except ValueError as err:  # not JSON, or bytes that are not even text
         raise ResultMismatch(f"{path} is not valid JSON ({err})") from None
+    except RecursionError:  # JSON nested deeper than the parser goes: no manifest is
+        raise ResultMismatch(f"{path} is nested too deeply to read; it is not a quadlab manifest") from None
     if not isinstance(m, dict):
         raise ResultMismatch(f"{path} holds a JSON {_json_type(m)}, not an object; it is not a quadlab manifest")
     for key in _MANIFEST_OBJECTS:
@@ -166,6 +179,11 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
     """
     folder = Path(folder)
     m = read_manifest(folder)
+    if m.get("format") == 1:
+        raise ResultMismatch(
+            f"{folder.name}: result format 1 (SB3 pickles, which run code when loaded), this quadlab reads {FORMAT}; "
+            f"convert it with: python scripts/migrate_results.py {folder.parent}"
+        )
     if m.get("format") != FORMAT:
         raise ResultMismatch(f"{folder.name}: result format {m.get('format')!r}, this quadlab reads {FORMAT}")
     if m.get("observation_layout") != list(OBSERVATION_LAYOUT):
@@ -179,7 +197,9 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
         raise ResultMismatch(f"{folder.name}: its configuration does not load ({err})") from None
     if cfg.run_id != folder.name or m.get("run_id") != folder.name:
         raise ResultMismatch(
-            f"{folder.name}: its configuration gives run id {cfg.run_id!r}; the manifest or the folder was altered"
+            f"{folder.name}: its configuration gives run id {cfg.run_id!r}; the manifest or the folder was "
+            "altered, or an earlier quadlab made it, whose ids counted settings the run does not read "
+            "(the other learner's settings, a spelled-out default); retrain it under the new id"
         )
     from quadlab.sim.gaits import make_gait
 
@@ -193,6 +213,11 @@ def verify_run(folder: str | Path) -> dict[str, Any]:
         raise ResultMismatch(
             f"{folder.name}: the manifest's learner {m.get('learner')!r} is not its "
             f"configuration's ({cfg.algo!r}); the manifest was altered"
+        )
+    if m.get("policy") != learner(cfg.algo).policy_spec(cfg):
+        raise ResultMismatch(
+            f"{folder.name}: the manifest's policy architecture is not the one its configuration builds; "
+            "the manifest was altered"
         )
     for name in run_files(cfg.algo):
         path = folder / name
@@ -276,6 +301,8 @@ def _config_columns(cfg: RunConfig) -> dict[str, Any]:
         "target_speed": cfg.target_speed,
         "springs": cfg.springs,
         "seed": cfg.seed,
+        # every setting but the seed, exactly: analysis refuses to pool runs that differ in it
+        "condition_key": cfg.condition_key,
     }
 
 
@@ -292,7 +319,7 @@ def load_history(configs: Iterable[RunConfig], results_dir: str | Path) -> pd.Da
             missing.append(cfg.run_id)
             continue
         verify_run(folder)
-        h = pd.read_csv(folder / "history.csv")
+        h = _read_history(folder)
         for k, v in _config_columns(cfg).items():
             h[k] = v
         frames.append(h)
@@ -302,11 +329,36 @@ def load_history(configs: Iterable[RunConfig], results_dir: str | Path) -> pd.Da
     return frame
 
 
+def _read_history(folder: Path) -> pd.DataFrame:
+    """A run's history.csv, checked: its columns, numbers in every metric column. (Its
+    checksum only says that the file is the one the manifest names, not that it reads.)"""
+    try:
+        h = pd.read_csv(folder / "history.csv")
+    except (ValueError, UnicodeDecodeError, OSError) as err:  # pandas' ParserError is a ValueError
+        raise ResultMismatch(f"{folder.name}: history.csv does not read as a table ({_first_line(err)})") from None
+    if list(h.columns) != list(HISTORY_COLUMNS):
+        raise ResultMismatch(
+            f"{folder.name}: history.csv has columns {list(h.columns)[:12]}, expected {list(HISTORY_COLUMNS)}"
+        )
+    text = [c for c in HISTORY_COLUMNS if not pd.api.types.is_numeric_dtype(h[c])]
+    if text:
+        raise ResultMismatch(f"{folder.name}: history.csv has values that are not numbers in column {text[0]!r}")
+    return h
+
+
+def _first_line(err: BaseException) -> str:
+    lines = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {lines[0]}" if lines else type(err).__name__
+
+
 def load_final_rollouts(cfg: RunConfig, results_dir: str | Path) -> list[Rollout]:
     """The recorded evaluation episodes of a run's final policy (verified first)."""
     folder = Path(results_dir) / cfg.run_id
     verify_run(folder)
-    return load_rollouts(folder / "rollouts.npz")
+    try:
+        return load_rollouts(folder / "rollouts.npz")
+    except ValueError as err:
+        raise ResultMismatch(f"{folder.name}: {err}") from None
 
 
 def load_policy(folder: str | Path, algo: str | None = None):
@@ -318,4 +370,4 @@ def load_policy(folder: str | Path, algo: str | None = None):
     made_by = learner_of(m["config"])
     if algo is not None:
         refuse_other_learner(folder, made_by, algo)
-    return learner(made_by).load_policy(folder)
+    return learner(made_by).load_policy(folder, RunConfig.from_dict(m["config"]))

@@ -175,16 +175,20 @@ def train_run(
     progress: bool = True,
     position: int = 0,
     on_evaluation: Callable[[list[dict]], None] | None = None,
+    restart: bool = False,
 ) -> dict[str, Any]:
     """Train ``cfg`` (or resume it) and write its result folder ``results_dir/<run_id>``.
 
     Returns the run's manifest. A run whose folder is already complete and verified is not
     trained again. Raises ``ValueError`` before training if the results or cache folder is not
-    writable, and :class:`RunBusy` if another process is training the run. ``on_evaluation``,
-    if given, is called with the history so far (a list of row dicts) after every evaluation,
-    e.g. to redraw a learning curve while the run trains.
+    writable, :class:`RunBusy` if another process is training the run, and
+    :class:`~quadlab.runs.checkpoints.CheckpointRefused` if its checkpoint is not a whole one of
+    this run (altered, cut short, another run's, an older format); ``restart=True`` discards the
+    checkpoint, whatever it is, and trains from step 0. ``on_evaluation``, if given, is called
+    with the history so far (a list of row dicts) after every evaluation, e.g. to redraw a
+    learning curve while the run trains.
     """
-    return train_or_verify(cfg, results_dir, cache_dir, progress, position, on_evaluation)[0]
+    return train_or_verify(cfg, results_dir, cache_dir, progress, position, on_evaluation, restart)[0]
 
 
 def train_or_verify(
@@ -194,15 +198,20 @@ def train_or_verify(
     progress: bool = True,
     position: int = 0,
     on_evaluation: Callable[[list[dict]], None] | None = None,
+    restart: bool = False,
 ) -> tuple[dict[str, Any], bool]:
     """:func:`train_run`, and whether this call trained the run (``False``: it was complete)."""
+    if not isinstance(cfg, RunConfig):  # a dict would fail later on a missing attribute
+        raise ValueError(
+            f"the run must be a RunConfig, got {type(cfg).__name__} (for a dict of settings: RunConfig.from_dict(...))"
+        )
     results_dir = Path(results_dir)
     final = results_dir / cfg.run_id
     if final.exists():
         return results.verify_run(final), False
     writable_folder(results_dir, "results")
     cache = writable_folder(cache_dir or default_cache_dir(), "cache")
-    checkpoints = Checkpoints(cache / "checkpoints" / cfg.run_id)
+    checkpoints = Checkpoints(cache / "checkpoints" / cfg.run_id, cfg)
     with ExitStack() as held:
         for lock in (run_lock_path(results_dir, cfg.run_id), checkpoints.lock_path):
             try:
@@ -213,6 +222,8 @@ def train_or_verify(
             return results.verify_run(final), False
         remove_temporaries(results_dir, cfg.run_id)  # left by a killed process
         try:
+            if restart:  # asked for: whatever the checkpoint holds is discarded
+                checkpoints.clear()
             return _train_claimed(cfg, final, checkpoints, progress, position, on_evaluation), True
         finally:
             remove_temporaries(results_dir, cfg.run_id)  # a failed write leaves no half folder

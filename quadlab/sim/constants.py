@@ -14,6 +14,9 @@ G = 9.81
 PHYSICS_DT = 0.01
 #: Physics steps per control step: the policy acts every ``FRAME_SKIP * PHYSICS_DT`` = 0.05 s.
 FRAME_SKIP = 5
+#: Largest ``frame_skip`` accepted: a control step of 1 s already spans several strides (and
+#: the per-step contact arrays grow with it; 1e9 would not fit in memory).
+MAX_FRAME_SKIP = 100
 
 SIDES = ("l", "r")
 LIMBS = ("h", "f")
@@ -38,3 +41,11 @@ BODY_NAMES: tuple[str, ...] = ("torso",) + tuple(f"{s}{l}_{g}" for s in SIDES fo
 MAX_TORSO_SPEED = 30.0
 #: Largest angular speed (rad/s) of the torso's pitch and of each leg joint.
 MAX_ANGULAR_SPEED = 300.0
+
+# Bounds of the reward's settings. Beyond them nothing more can be learned, and values near the
+# float limit (1e300) overflow the reward and then the learner ("action contains NaN").
+#: Largest target speed (m/s): the torso cannot go faster (a faster torso is a blow-up).
+MAX_TARGET_SPEED = MAX_TORSO_SPEED
+#: Largest energy weight: at 100 the energy term (up to 1200 per step) outweighs the largest
+#: speed error (60 per step) twenty times over, so the task is only to stand still.
+MAX_ENERGY_WEIGHT = 100.0

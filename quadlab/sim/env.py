@@ -11,7 +11,17 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from quadlab.sim.constants import FEET, FRAME_SKIP, JOINT_NAMES, MAX_ANGULAR_SPEED, MAX_TORSO_SPEED, PHYSICS_DT
+from quadlab.sim.constants import (
+    FEET,
+    FRAME_SKIP,
+    JOINT_NAMES,
+    MAX_ANGULAR_SPEED,
+    MAX_ENERGY_WEIGHT,
+    MAX_FRAME_SKIP,
+    MAX_TARGET_SPEED,
+    MAX_TORSO_SPEED,
+    PHYSICS_DT,
+)
 from quadlab.sim.gaits import GaitMap, resolve_gait
 from quadlab.sim.model import build_model, total_mass
 from quadlab.util.validate import finite_number, integer
@@ -125,13 +135,18 @@ class PlanarQuadrupedEnv(gym.Env):
       which alters a trajectory of a valid input (the regression test shows it): finite but
       impossible speeds count as divergence (blow-ups that used to run on); stiffness and
       damping scales outside the integrator's range, non-finite gait maps and delays above
-      ``MAX_GAIT_DELAY`` are refused; reset returns an info dict; ``metadata["render_fps"]``
+      ``MAX_GAIT_DELAY`` are refused, and so are target speeds above 30 m/s, energy weights
+      above 100, frame skips above 100 and gait-map entries beyond 1000 in magnitude (gait maps
+      keep read-only copies; applied controls are always clipped to [-1, 1]); reset returns an
+      info dict; ``metadata["render_fps"]``
       follows ``dt``; ``info`` reports contacts at every physics step
       (``foot_contact_substeps``, ``foot_force_substeps``).
 
     :param gait: a gait name from :data:`quadlab.sim.gaits.GAITS` or a :class:`~quadlab.sim.gaits.GaitMap`.
-    :param target_speed: target forward speed in m/s (the paper uses 3 and 5).
-    :param energy_weight: weight of the squared-control cost (0.1 in the paper).
+    :param target_speed: target forward speed in m/s (the paper uses 3 and 5), at most
+        :data:`~quadlab.sim.constants.MAX_TARGET_SPEED` (30).
+    :param energy_weight: weight of the squared-control cost (0.1 in the paper), at most
+        :data:`~quadlab.sim.constants.MAX_ENERGY_WEIGHT` (100).
     :param springs: joint-spring condition, ``"min"``, ``"default"`` or ``"max"``.
     :param stiffness_scale: factor on every leg joint's stiffness, 0 to 10 (the integrator's range).
     :param damping_scale: factor on every leg joint's damping, 0 to 1000.
@@ -139,7 +154,8 @@ class PlanarQuadrupedEnv(gym.Env):
     :param body_masses: body mass overrides in kg, see :func:`quadlab.sim.model.model_spec`.
     :param gait_delay: delay in control steps for ``gait="delayed-gallop"`` (default 15, at most
         :data:`~quadlab.sim.gaits.MAX_GAIT_DELAY`).
-    :param frame_skip: physics steps of 0.01 s per control step (5, so dt = 0.05 s).
+    :param frame_skip: physics steps of 0.01 s per control step (5, so dt = 0.05 s), at most
+        :data:`~quadlab.sim.constants.MAX_FRAME_SKIP` (100).
     :param episode_steps: control steps per episode (1000). (Named so that it does not clash
         with ``gym.make``'s own ``max_episode_steps``, which adds a TimeLimit wrapper.)
     :param reset_noise_scale: scale of the starting-state noise (0.1).
@@ -174,10 +190,10 @@ class PlanarQuadrupedEnv(gym.Env):
         fast_render: bool = True,
     ) -> None:
         self.gait = resolve_gait(gait, gait_delay)
-        self.target_speed = finite_number("target_speed", target_speed, minimum=0)
-        self.energy_weight = finite_number("energy_weight", energy_weight, minimum=0)
+        self.target_speed = finite_number("target_speed", target_speed, minimum=0, maximum=MAX_TARGET_SPEED)
+        self.energy_weight = finite_number("energy_weight", energy_weight, minimum=0, maximum=MAX_ENERGY_WEIGHT)
         self.reset_noise_scale = finite_number("reset_noise_scale", reset_noise_scale, minimum=0)
-        integer("frame_skip", frame_skip)
+        integer("frame_skip", frame_skip, maximum=MAX_FRAME_SKIP)
         integer("episode_steps", episode_steps)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
@@ -366,6 +382,11 @@ class PlanarQuadrupedEnv(gym.Env):
         if physics.shape != (mujoco.mj_stateSize(self.model, spec),):
             raise ValueError(
                 f"physics state has shape {physics.shape}, this model needs ({mujoco.mj_stateSize(self.model, spec)},)"
+            )
+        if not np.isfinite(physics).all():  # a state the simulation never reaches: refused, not run on
+            raise ValueError(
+                f"physics state has NaN or inf at {np.flatnonzero(~np.isfinite(physics))[:5].tolist()}; "
+                "allowed: finite values"
             )
         warnings = np.asarray(state["warnings"])
         if warnings.shape != (len(self.data.warning),):

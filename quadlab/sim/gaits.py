@@ -35,6 +35,11 @@ HALF = 6
 #: Longest delay in control steps: the default episode (1000 steps, 50 s). A longer one never
 #: drives the right legs within such an episode, and its delay line only costs memory.
 MAX_GAIT_DELAY = 1000
+#: Delay of ``delayed-gallop`` when none is given (the value tried in the authors' code).
+DEFAULT_GAIT_DELAY = 15
+#: Largest magnitude of a map entry. Beyond it any action of 0.001 or more saturates the
+#: motor, and the products of entries near the float limit (1e308) overflow to inf - inf.
+MAX_GAIT_ENTRY = 1000.0
 
 
 @dataclass(frozen=True)
@@ -48,7 +53,9 @@ class GaitMap:
     :param delay: delay in control steps (an integer from 0 to :data:`MAX_GAIT_DELAY`; ignored
         without ``delayed``).
 
-    Both matrices must be finite.
+    Both matrices must hold finite entries of magnitude at most :data:`MAX_GAIT_ENTRY`. The
+    map keeps read-only copies of them (a frozen map whose arrays could be edited would apply
+    what it never checked), and the applied controls are always clipped to [-1, 1].
     """
 
     name: str
@@ -56,10 +63,9 @@ class GaitMap:
     delayed: np.ndarray | None = None
     delay: int = 0
     _has_delay: bool = field(init=False, repr=False, default=False)
-    _bounded: bool = field(init=False, repr=False, default=False)
 
     def __post_init__(self) -> None:
-        now = np.asarray(self.now, dtype=np.float64)
+        now = _matrix("now", self.now)
         if now.ndim != 2 or now.shape[0] != N_MOTORS or now.shape[1] < 1:
             raise ValueError(f"GaitMap.now must have shape (12, action_dim), got {now.shape}")
         _check_finite("now", now)
@@ -73,18 +79,12 @@ class GaitMap:
                 f"delay must be an integer number of control steps >= 0 and <= {MAX_GAIT_DELAY}, got {self.delay!r}"
             )
         if self.delayed is not None:
-            delayed = np.asarray(self.delayed, dtype=np.float64)
+            delayed = _matrix("delayed", self.delayed)
             if delayed.shape != now.shape:
                 raise ValueError(f"GaitMap.delayed must have shape {now.shape}, got {delayed.shape}")
             _check_finite("delayed", delayed)
             object.__setattr__(self, "delayed", delayed)
             object.__setattr__(self, "_has_delay", True)
-        # A map whose rows have absolute sums <= 1 keeps controls in [-1, 1] for actions in
-        # [-1, 1], so the mapper can skip clipping (all named gaits are such maps).
-        row_sum = np.abs(now).sum(axis=1)
-        if self.delayed is not None:
-            row_sum = row_sum + np.abs(self.delayed).sum(axis=1)
-        object.__setattr__(self, "_bounded", bool(np.all(row_sum <= 1.0 + 1e-12)))
 
     @property
     def action_dim(self) -> int:
@@ -95,12 +95,29 @@ class GaitMap:
         return GaitMapper(self)
 
 
+def _matrix(name: str, value) -> np.ndarray:
+    """A read-only float64 copy of ``value`` (a copy: the caller's array stays theirs)."""
+    try:
+        matrix = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"GaitMap.{name} must be a (12, action_dim) array of numbers, got {value!r}") from None
+    matrix.setflags(write=False)
+    return matrix
+
+
 def _check_finite(name: str, matrix: np.ndarray) -> None:
     bad = np.argwhere(~np.isfinite(matrix))
     if len(bad):
         row, col = (int(i) for i in bad[0])
         raise ValueError(
             f"GaitMap.{name} must contain finite numbers, got {float(matrix[row, col])!r} at [{row}, {col}]"
+        )
+    big = np.argwhere(np.abs(matrix) > MAX_GAIT_ENTRY)
+    if len(big):
+        row, col = (int(i) for i in big[0])
+        raise ValueError(
+            f"GaitMap.{name} entries must be at most {MAX_GAIT_ENTRY:g} in magnitude, "
+            f"got {float(matrix[row, col])!r} at [{row}, {col}]"
         )
 
 
@@ -142,10 +159,10 @@ class GaitMapper:
             else:
                 u += gait.delayed @ self._history[0]
                 self._history.append(np.array(action, dtype=np.float64))
-        if not gait._bounded:
-            # The motors saturate at |u| = 1; clip so the energy terms see applied values.
-            np.maximum(u, -1.0, out=u)
-            np.minimum(u, 1.0, out=u)
+        # The motors saturate at |u| = 1; clip so the energy terms see applied values. Always,
+        # not only for maps that can exceed 1: it costs little and holds whatever the map.
+        np.maximum(u, -1.0, out=u)
+        np.minimum(u, 1.0, out=u)
         return u
 
 
@@ -155,7 +172,7 @@ def _blocks(left: np.ndarray, right: np.ndarray) -> np.ndarray:
 
 def make_gait(name: str, delay: int | None = None) -> GaitMap:
     """Build a named gait (see the module table). ``delay`` applies to ``delayed-gallop``
-    (default 15 control steps, the value tried in the authors' code)."""
+    (default :data:`DEFAULT_GAIT_DELAY`, 15 control steps, the value tried in the authors' code)."""
     eye = np.eye(HALF)
     zero = np.zeros((HALF, HALF))
     if delay is not None and name != "delayed-gallop":
@@ -171,7 +188,7 @@ def make_gait(name: str, delay: int | None = None) -> GaitMap:
     if name == "trot-12d":
         return GaitMap(name, _blocks(np.hstack([eye, zero]), np.hstack([-eye, zero])))
     if name == "delayed-gallop":
-        d = 15 if delay is None else delay
+        d = DEFAULT_GAIT_DELAY if delay is None else delay
         return GaitMap(name, _blocks(eye, zero), delayed=_blocks(zero, eye), delay=d)
     raise ValueError(f"unknown gait {name!r}; allowed: {list(GAITS)} or a GaitMap")
 

@@ -139,7 +139,12 @@ def model_spec(
         joint.damping = _poly(damping[_kind_of(name)] * damping_scale)
 
     reference = mujoco.MjSpec.from_string(xml)  # the released values, for the per-joint bounds
-    for key, values in (joints or {}).items():
+    for key, values in _mapping("joints", joints, "joint -> {property: value}").items():
+        if not isinstance(values, Mapping):
+            raise ValueError(
+                f"joints[{key!r}] must be a mapping of property to value "
+                f"(e.g. {{'damping': 3.0}}; properties {list(JOINT_PROPERTIES)}), got {values!r}"
+            )
         for name in _joints_for(key):
             joint = spec.joint(name)
             for prop, value in values.items():
@@ -161,7 +166,7 @@ def model_spec(
                         )
                 setattr(joint, prop, value if prop == "armature" else _poly(value))
 
-    for body_name, mass in (body_masses or {}).items():
+    for body_name, mass in _mapping("body_masses", body_masses, "body name -> mass in kg").items():
         if body_name not in BODY_NAMES:
             raise ValueError(f"unknown body {body_name!r}; allowed: {list(BODY_NAMES)}")
         mass = finite_number(f"mass of {body_name}", mass, above=0)
@@ -171,6 +176,15 @@ def model_spec(
         for g in geoms:
             g.mass = g.mass * mass / total
     return spec
+
+
+def _mapping(name: str, value: Any, shape: str) -> Mapping:
+    """``value`` (None: empty) if it is a mapping; a list or a number is refused with its name."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name} must be a mapping ({shape}) or None, got {value!r}")
+    return value
 
 
 def _scale(name: str, value: Any, maximum: float) -> float:
