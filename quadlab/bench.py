@@ -1,4 +1,4 @@
-"""Benchmarks the repository keeps: ``python -m quadlab.bench env``, ``... train`` and ``... learn``.
+"""Benchmarks the repository keeps: ``python -m quadlab.bench env``, ``train``, ``learn`` and ``live``.
 
 ``env``: raw ``mujoco.mj_step`` of the same model (``frame_skip`` physics steps per control
 step) against our environment's step with a gait wrapper, measured in interleaved rounds so
@@ -15,6 +15,12 @@ budget, each evaluated on the training schedule (3 deterministic 50 s episodes e
 prints each learner's environment steps per second of training, their ratio, and the wall
 time at which each first runs 100 m (mean of the evaluation's episodes); SAC's from the
 shipped histories when it does not get there within the budget.
+
+``live``: chapter 4's live run (:func:`quadlab.studies.live_training.demo_config`, full mode)
+trained for each of ``--seeds`` seeds, one single-threaded process per core. It prints the
+steps at which each seed's evaluation first ran 100 m within the budget of
+:data:`~quadlab.studies.live_training.DEMO_STEPS` steps. Target: at least 9 of 10 seeds get
+there, and the chapter's own seed does.
 """
 
 from __future__ import annotations
@@ -205,6 +211,48 @@ def _shipped_reach(gait: str, target_speed: float, metres: float) -> list[float]
     return [round(x, 1) for x in reach["wall_time"]]
 
 
+def _live_worker(seed: int) -> dict:
+    import torch
+
+    torch.set_num_threads(1)  # one process per core, set before torch does any work
+    from quadlab.studies.live_training import demo_config, train_demo
+
+    start = time.perf_counter()
+    demo = train_demo(demo_config("gallop", seed=seed), live=False)
+    reach_s, reach_steps = demo.first_reach(100.0)
+    final = float(demo.history.groupby("timesteps")["distance"].mean().iloc[-1])
+    return {
+        "seed": seed,
+        "reach_steps": reach_steps,
+        "reach_s": reach_s,
+        "final_distance": final,
+        "wall_s": time.perf_counter() - start,
+    }
+
+
+def bench_live(seeds: int = 10, workers: int = 2) -> dict:
+    """Chapter 4's live run for seeds 0 .. ``seeds`` - 1: when each first runs 100 m."""
+    import math
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    from quadlab.studies.live_training import DEMO_SEED, DEMO_STEPS
+
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        runs = list(pool.map(_live_worker, range(seeds)))
+    reached = [r for r in runs if not math.isnan(r["reach_steps"])]
+    demo = next((r for r in runs if r["seed"] == DEMO_SEED), None)
+    return {
+        "budget_steps": DEMO_STEPS,
+        "demo_seed": DEMO_SEED,
+        "runs": runs,
+        "reached": len(reached),
+        "seeds": seeds,
+        "demo_seed_reached": bool(demo is not None and not math.isnan(demo["reach_steps"])),
+        "target": "at least 9 of 10 seeds, the chapter's seed among them",
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m quadlab.bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -222,7 +270,20 @@ def main(argv: list[str] | None = None) -> int:
     p_learn.add_argument("--gait", default="gallop")
     p_learn.add_argument("--target-speed", type=float, default=3.0)
     p_learn.add_argument("--seed", type=int, default=0)
+    p_live = sub.add_parser("live", help="chapter 4's live run over several seeds: does each run 100 m in budget?")
+    p_live.add_argument("--seeds", type=int, default=10)
+    p_live.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
+    if args.what == "live":
+        result = bench_live(args.seeds, args.workers)
+        for r in result["runs"]:
+            reach = f"{r['reach_steps']:,.0f} steps" if r["reach_steps"] == r["reach_steps"] else "not within budget"
+            print(f"seed {r['seed']}: first 100 m at {reach}; last evaluation {r['final_distance']:.1f} m")
+        print(json.dumps(result, indent=2))
+        ok = result["reached"] >= 0.9 * result["seeds"] and result["demo_seed_reached"]
+        print(f"{result['reached']} of {result['seeds']} seeds ran 100 m within {result['budget_steps']:,} steps")
+        print("target met" if ok else "TARGET MISSED")
+        return 0 if ok else 1
     if args.what == "learn":
         result = bench_learn(args.seconds, args.gait, args.target_speed, args.seed)
         for algo in ("sac", "ppo"):

@@ -32,6 +32,9 @@ if TYPE_CHECKING:
 DEMO_STEPS = 600_000
 #: Steps between the live run's evaluations (one 50 s episode each).
 DEMO_EVAL_EVERY = 20_000
+#: The live run's seed (``python -m quadlab.bench live`` checks that it, and at least 9 of 10
+#: seeds, run 100 m within :data:`DEMO_STEPS`).
+DEMO_SEED = 0
 
 
 def demo_config(gait: str = "gallop", algo: str = "ppo", **overrides: Any) -> RunConfig:
@@ -47,6 +50,7 @@ def demo_config(gait: str = "gallop", algo: str = "ppo", **overrides: Any) -> Ru
     if is_quick():
         return RunConfig(gait=gait, algo=algo, **overrides).quick()
     settings = {
+        "seed": DEMO_SEED,
         "total_steps": DEMO_STEPS,
         "eval_every": DEMO_EVAL_EVERY,
         "eval_episodes": 1,
@@ -199,6 +203,7 @@ def train_demo(config: RunConfig, threads: int = 1, live: bool | LiveCurve = Tru
 __all__ = [
     "DEMO_STEPS",
     "DEMO_EVAL_EVERY",
+    "DEMO_SEED",
     "DemoRun",
     "LiveCurve",
     "demo_config",
