@@ -49,7 +49,7 @@ def evaluation_steps(cfg: RunConfig, upto: int) -> list[int]:
 
     SAC evaluates after every ``eval_every``-th step; PPO at the first rollout start at or after
     each multiple (rollouts of ``ppo_n_envs x ppo_n_steps`` steps): both are the rollout starts
-    ``s`` where ``s // eval_every`` went up (:func:`quadlab.runs.training._callback`)."""
+    ``s`` where ``s // eval_every`` went up (``quadlab.runs.training._callback``)."""
     per_rollout = cfg.ppo_n_envs * cfg.ppo_n_steps if cfg.algo == "ppo" else 1
     s = np.arange(per_rollout, upto + 1, per_rollout, dtype=np.int64)
     return s[s // cfg.eval_every > (s - per_rollout) // cfg.eval_every].tolist()
