@@ -37,7 +37,7 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JB_FLAGS := -W -n --keep-going --all
 
-.PHONY: help env web-assets lab test lint unit-tests grade grade-solutions nbval book book-quick book-student browser-deps browser-check lab-check clean
+.PHONY: help env web-assets lab test book-checks lint unit-tests grade grade-solutions nbval book book-quick book-student browser-deps browser-check lab-check clean
 
 help:
 	@echo "make test | lint | book | book-student | lab | grade | browser-check | clean   (see the Makefile header)"
@@ -67,12 +67,17 @@ web-assets: $(WEB_ASSETS)
 # The one test command. Every step must pass; make stops at the first that fails
 # (pytest's exit code 5, "no tests collected", is a failure too). Each chapter is executed
 # once, by the quick build (nbval, which ran them all a second time, is its own target now:
-# its exact-output cells each assert what they print). The unit tests and the quick build
-# are independent and single-threaded, so they share the two cores; their outputs are
-# printed whole, one after the other.
+# its exact-output cells each assert what they print). Two single-threaded streams share the
+# two cores: the unit tests on one, the quick build and its browser and JupyterLab checks on
+# the other (about the same length); each stream's output is printed whole when it ends.
 test: $(STAMP) browser-deps
 	$(MAKE) lint
-	$(MAKE) -j2 --output-sync=target unit-tests book-quick
+	$(MAKE) -j2 --output-sync=target unit-tests book-checks
+
+# The book's stream of make test: the quick build, then the checks of its pages and of a
+# chapter in JupyterLab, one after the other.
+book-checks: $(STAMP) browser-deps
+	$(MAKE) book-quick
 	$(MAKE) browser-check
 	$(MAKE) lab-check
 
