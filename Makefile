@@ -137,8 +137,16 @@ browser-deps:
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends chromium chromium-driver; \
 	fi
 
+# ... and a page whose markup broke (tests/data/broken_page) must fail it for each fault.
+BROKEN_PAGE_FAULTS := "raw MyST printed as text" "a code block shows MyST roles" "no reading-time line"
 browser-check: $(STAMP) browser-deps
 	$(PY) scripts/browser_check.py $(HTML_DIR)
+	@rc=0; out=$$($(PY) scripts/browser_check.py tests/data/broken_page --page book/09_broken.html) || rc=$$?; \
+	  if [ $$rc -ne 1 ]; then echo "$$out"; echo "browser check: the broken page gave exit $$rc, expected 1" >&2; exit 1; fi; \
+	  for fault in $(BROKEN_PAGE_FAULTS); do \
+	    if ! grep -q "$$fault" <<< "$$out"; then echo "$$out"; echo "browser check missed: $$fault" >&2; exit 1; fi; \
+	  done; \
+	  echo "browser check: the broken page fails it for each of its three faults, as it must"
 
 # JupyterLab in a real browser (scripts/lab_check.py): chapter 2's MyST renders, its cells run,
 # its slider moves the plot. The check must fail on tests/data/lab_broken.ipynb, run without the

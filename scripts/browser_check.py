@@ -204,11 +204,15 @@ const main = document.querySelector('main') || document.body;
 const copy = main.cloneNode(true);
 copy.querySelectorAll('pre, code, .cell_input, .cell_output, script, style').forEach(e => e.remove());
 const times = document.querySelector('p.chapter-times');
-return {text: copy.textContent, times: times ? times.textContent : null};
+// Literal blocks outside code cells: prose that a broken fence turned into a code block.
+const blocks = Array.from(main.querySelectorAll('pre'))
+  .filter(p => !p.closest('.cell_input, .cell_output')).map(p => p.textContent);
+return {text: copy.textContent, blocks: blocks, times: times ? times.textContent : null};
 """
 
 # MyST that a reader must never see as text: a role or a directive fence the build printed.
 RAW_MYST = re.compile(r"\{(?:glue|doc|ref|term|cite|numref|eq)(?::[a-z]+)?\}`|^\s*(?:`{3,}|:{3,})\{\w", re.M)
+RAW_ROLE = re.compile(r"\{(?:glue|doc|ref|term|cite|numref)(?::[a-z]+)?\}`")
 CHAPTER_PAGE = re.compile(r"^book/\d\d_")
 
 _ERROR_OUTPUTS_JS = """
@@ -291,6 +295,9 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
     raw = sorted({m.group(0).strip() for m in RAW_MYST.finditer(prose["text"])})
     if raw:
         failures.append(f"raw MyST printed as text: {', '.join(raw[:5])}")
+    roles = sorted({m.group(0) for block in prose["blocks"] for m in RAW_ROLE.finditer(block)})
+    if roles:
+        failures.append(f"a code block shows MyST roles (prose caught in a broken fence?): {', '.join(roles[:5])}")
     if CHAPTER_PAGE.match(page) and not (prose["times"] and "minutes to read" in prose["times"]):
         failures.append("no reading-time line under the chapter's title (book/_ext/chapter_times.py)")
 
