@@ -338,6 +338,10 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
             errors += 1
             failures.append(f"console error: {short(entry.get('message', ''), 300)}")
 
+    # Page height at the check's window width (issue 29 asks for chapters under 16,000 px).
+    height = driver.execute_script(
+        "return Math.max(document.body.scrollHeight, document.documentElement.scrollHeight);"
+    )
     shot = shots / (page.replace("/", "__").removesuffix(".html") + ".png")
     try:
         full_page_screenshot(driver, shot)
@@ -347,7 +351,7 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
     print(
         f"{status:4} {page}: {len(images)} images, {len(videos)} videos, "
         f"{math['rendered']}/{math['math']} math typeset, {widgets['views']} widget views, "
-        f"{len(links)} same-site links, {errors} console errors"
+        f"{len(links)} same-site links, {errors} console errors, {height} px tall"
     )
     return failures
 
