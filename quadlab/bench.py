@@ -230,8 +230,9 @@ def _live_worker(seed: int) -> dict:
     }
 
 
-def bench_live(seeds: int = 10, workers: int = 2) -> dict:
-    """Chapter 4's live run for seeds 0 .. ``seeds`` - 1: when each first runs 100 m."""
+def bench_live(seeds: int = 10, workers: int = 2, only: list[int] | None = None) -> dict:
+    """Chapter 4's live run for seeds 0 .. ``seeds`` - 1 (or the seeds in ``only``): when each
+    first runs 100 m."""
     import math
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
@@ -239,7 +240,7 @@ def bench_live(seeds: int = 10, workers: int = 2) -> dict:
     from quadlab.studies.live_training import DEMO_SEED, DEMO_STEPS
 
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-        runs = list(pool.map(_live_worker, range(seeds)))
+        runs = list(pool.map(_live_worker, only if only else range(seeds)))
     reached = [r for r in runs if not math.isnan(r["reach_steps"])]
     demo = next((r for r in runs if r["seed"] == DEMO_SEED), None)
     return {
@@ -247,7 +248,7 @@ def bench_live(seeds: int = 10, workers: int = 2) -> dict:
         "demo_seed": DEMO_SEED,
         "runs": runs,
         "reached": len(reached),
-        "seeds": seeds,
+        "seeds": len(runs),
         "demo_seed_reached": bool(demo is not None and not math.isnan(demo["reach_steps"])),
         "target": "at least 9 of 10 seeds, the chapter's seed among them",
     }
@@ -273,9 +274,10 @@ def main(argv: list[str] | None = None) -> int:
     p_live = sub.add_parser("live", help="chapter 4's live run over several seeds: does each run 100 m in budget?")
     p_live.add_argument("--seeds", type=int, default=10)
     p_live.add_argument("--workers", type=int, default=2)
+    p_live.add_argument("--only", type=int, nargs="+", default=None, help="these seeds instead of 0 .. seeds - 1")
     args = parser.parse_args(argv)
     if args.what == "live":
-        result = bench_live(args.seeds, args.workers)
+        result = bench_live(args.seeds, args.workers, args.only)
         for r in result["runs"]:
             reach = f"{r['reach_steps']:,.0f} steps" if r["reach_steps"] == r["reach_steps"] else "not within budget"
             print(f"seed {r['seed']}: first 100 m at {reach}; last evaluation {r['final_distance']:.1f} m")

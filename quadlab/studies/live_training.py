@@ -27,9 +27,10 @@ if TYPE_CHECKING:
     from quadlab.measure.rollout import Rollout
     from quadlab.studies.clips import Clip
 
-#: Budget of the live run outside quick mode: PPO's gallop first runs 100 m after about
-#: 450k steps (about 2 minutes on one core of the 2-core machine), so 600k leave a margin.
-DEMO_STEPS = 600_000
+#: Budget of the live run outside quick mode, in steps (so that it learns whatever the
+#: machine's load). At 600k, 8 of 10 seeds had first run 100 m (at 360k to 561k steps);
+#: seeds 0 and 1 had not (``python -m quadlab.bench live``, 2026-12-19), hence 800k.
+DEMO_STEPS = 800_000
 #: Steps between the live run's evaluations (one 50 s episode each).
 DEMO_EVAL_EVERY = 20_000
 #: The live run's seed (``python -m quadlab.bench live`` checks that it, and at least 9 of 10
