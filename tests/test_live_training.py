@@ -15,11 +15,13 @@ REPO = Path(__file__).resolve().parent.parent
 
 def test_demo_config_is_quick_in_quick_mode_and_short_otherwise(monkeypatch):
     monkeypatch.setenv("QUADLAB_QUICK", "1")
-    assert live_training.demo_config("trot", seed=2) == RunConfig(algo="ppo", gait="trot", seed=2).quick()
-    assert live_training.demo_config("trot", algo="sac") == RunConfig(gait="trot").quick()
+    assert live_training.demo_config("trot", seed=5) == RunConfig(algo="ppo", gait="trot", seed=5).quick()
+    seed = live_training.DEMO_SEED  # the benchmarked seed (python -m quadlab.bench live)
+    assert live_training.demo_config("trot", algo="sac") == RunConfig(gait="trot", seed=seed).quick()
     monkeypatch.setenv("QUADLAB_QUICK", "0")
     cfg = live_training.demo_config("gallop")
     assert cfg.algo == "ppo", "the classroom run uses the fast learner"
+    assert cfg.seed == live_training.DEMO_SEED
     assert cfg.total_steps == live_training.DEMO_STEPS and cfg.eval_every == live_training.DEMO_EVAL_EVERY
     assert cfg.ppo_hidden == (128, 128) and cfg.ppo_n_envs == 16 and cfg.episode_steps == 1000
     assert cfg.eval_episodes == 1 and cfg.checkpoint_every >= cfg.total_steps, "no checkpoints"
