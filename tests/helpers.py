@@ -43,3 +43,22 @@ def kill_when(cmd: list[str], ready, env: dict[str, str], cwd: Path, timeout: fl
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+
+
+def cli(capsys, *argv):
+    """Run the ``quadlab`` command in-process: its exit code, standard output and error."""
+    from quadlab.cli import main
+
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_user_error(code, err, command, *words):
+    """Exit 2 and exactly one line, ``quadlab <command>: error: ...``, naming ``words``."""
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1 and lines[0].startswith(f"quadlab {command}: error: "), err
+    for word in words:
+        assert str(word) in lines[0], (word, lines[0])
+    return lines[0]

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import assert_user_error, cli
 
 from quadlab.cli import build_parser, main
 from quadlab.runs.config import RunConfig
@@ -37,21 +38,6 @@ def results(tmp_path):
     for run in (RUN, OTHER):
         shutil.copytree(SHIPPED / run, folder / run)
     return folder
-
-
-def cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def assert_user_error(code, err, command, *words):
-    """Exit 2 and exactly one line, ``quadlab <command>: error: ...``, naming ``words``."""
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1 and lines[0].startswith(f"quadlab {command}: error: "), err
-    for word in words:
-        assert str(word) in lines[0], (word, lines[0])
 
 
 def _edit_manifest(change):

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import assert_user_error, cli
 
 from quadlab.cli import build_parser, main
 from quadlab.runs.config import RunConfig
@@ -47,21 +48,6 @@ def results(tmp_path):
     folder = tmp_path / "results"
     shutil.copytree(SHIPPED / RUN, folder / RUN)
     return folder
-
-
-def cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def one_line_error(code, err, command, *words):
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1 and lines[0].startswith(f"quadlab {command}: error: "), err
-    for word in words:
-        assert str(word) in lines[0], (word, lines[0])
-    return lines[0]
 
 
 def _rechecksum(folder: Path, name: str) -> None:
@@ -180,7 +166,7 @@ def test_seeds_of_2_to_the_32_are_refused_by_grids_runconfig_and_the_cli(tmp_pat
         RunConfig(seed=2**32)
     assert RunConfig(seed=2**32 - 1).seed == 2**32 - 1
     code, _, err = cli(capsys, "train", "--seed", 2**32, "--results", tmp_path / "r")
-    one_line_error(code, err, "train", "--seed must be an integer >= 0 and <= 4294967295")
+    assert_user_error(code, err, "train", "--seed must be an integer >= 0 and <= 4294967295")
 
 
 # -- Python grid files -------------------------------------------------------------------------
@@ -203,7 +189,7 @@ def test_python_grid_files_that_exit_or_raise_are_reported_in_one_line(tmp_path,
     grid.write_text(body)
     (tmp_path / "results").mkdir()
     code, out, err = cli(capsys, command, grid, "--results", tmp_path / "results")
-    one_line_error(code, err, command, str(grid), *words)
+    assert_user_error(code, err, command, str(grid), *words)
 
 
 def test_that_python_grid_files_are_run_is_documented():
@@ -229,9 +215,9 @@ def test_a_manifest_nested_200000_levels_deep_is_one_line_in_status_evaluate_and
     code, out, err = cli(capsys, "status", "springs", "--results", results, "--cache", results.parent / "c")
     assert code == 0 and "Traceback" not in err and "nested too deeply" in out and "corrupt" in out
     code, _, err = cli(capsys, "evaluate", results / RUN, "--episodes", 1)
-    one_line_error(code, err, "evaluate", "manifest.json", "nested too deeply")
+    assert_user_error(code, err, "evaluate", "manifest.json", "nested too deeply")
     code, _, err = cli(capsys, "claims", "springs", "--results", results)
-    one_line_error(code, err, "claims", "nested too deeply")
+    assert_user_error(code, err, "claims", "nested too deeply")
 
 
 @pytest.mark.parametrize(
@@ -247,7 +233,7 @@ def test_a_damaged_history_with_an_updated_checksum_is_one_line(results, capsys,
     (results / RUN / "history.csv").write_bytes(content)
     _rechecksum(results / RUN, "history.csv")
     code, _, err = cli(capsys, "claims", "springs", "--results", results)
-    one_line_error(code, err, "claims", RUN, word)
+    assert_user_error(code, err, "claims", RUN, word)
 
 
 def test_a_history_with_text_in_a_number_column_is_one_line(results, capsys):
@@ -258,7 +244,7 @@ def test_a_history_with_text_in_a_number_column_is_one_line(results, capsys):
     path.write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
     _rechecksum(results / RUN, "history.csv")
     code, _, err = cli(capsys, "claims", "springs", "--results", results)
-    one_line_error(code, err, "claims", RUN, "not numbers in column 'return'")
+    assert_user_error(code, err, "claims", RUN, "not numbers in column 'return'")
 
 
 @pytest.mark.parametrize(
@@ -271,7 +257,7 @@ def test_a_damaged_rollouts_file_with_an_updated_checksum_is_one_line(results, c
     path.write_bytes(damage(path.read_bytes()))
     _rechecksum(results / RUN, "rollouts.npz")
     code, _, err = cli(capsys, "claims", "springs", "--results", results)
-    one_line_error(code, err, "claims", "rollouts.npz", "does not read as recorded rollouts")
+    assert_user_error(code, err, "claims", "rollouts.npz", "does not read as recorded rollouts")
 
 
 # -- a full disk, long names, a closed pipe ----------------------------------------------------
@@ -294,7 +280,7 @@ def test_a_full_disk_while_training_is_one_line(tmp_path, capsys, monkeypatch, e
 
     monkeypatch.setattr(quadlab.runs.training, "train_run", fail)
     code, _, err = cli(capsys, "train", "--quick", "--results", tmp_path / "r", "--cache", tmp_path / "c")
-    one_line_error(code, err, "train", *words)
+    assert_user_error(code, err, "train", *words)
 
 
 def test_a_full_disk_in_a_sweep_worker_is_a_failure_without_traceback(monkeypatch):
@@ -342,7 +328,7 @@ def test_paths_beyond_the_file_systems_limits_are_refused_before_any_work(capsys
 
 def test_a_grid_file_name_too_long_to_look_up_is_one_line(tmp_path, capsys):
     code, _, err = cli(capsys, "status", "a" * 300 + ".yaml", "--results", tmp_path)
-    one_line_error(code, err, "status", "cannot be looked up (File name too long)")
+    assert_user_error(code, err, "status", "cannot be looked up (File name too long)")
 
 
 def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
@@ -511,7 +497,7 @@ def test_an_unreachable_ray_address_is_refused_in_seconds_not_minutes(tmp_path, 
         check_ray_address("my-cluster")
     check_ray_address("auto")  # Ray's own: left to Ray
     code, _, err = cli(capsys, "sweep", "gait-spec", "--address", "127.0.0.1:1", "--results", tmp_path / "r")
-    one_line_error(code, err, "sweep", "--address 127.0.0.1:1 is only used with --backend ray")
+    assert_user_error(code, err, "sweep", "--address 127.0.0.1:1 is only used with --backend ray")
 
 
 def _tiny(**kw) -> RunConfig:
