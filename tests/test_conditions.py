@@ -42,12 +42,16 @@ def _listed_ids() -> list[str]:
 # -- every shipped run keeps its id ---------------------------------------------------------
 
 
-def test_the_committed_list_names_every_shipped_run_and_each_recomputes_from_its_manifest():
+def test_every_listed_run_is_still_shipped_and_every_shipped_run_recomputes_its_id():
+    # The list is the 160 runs that existed when ids were last redefined (issue 28); runs
+    # finished since (a sweep commits each one as it ends) need not be listed, but theirs
+    # must recompute from their manifests as well.
     ids = _listed_ids()
     assert len(ids) == len(set(ids)) == 160
     assert all(re.fullmatch(r".+-s[0-9]+-[0-9a-f]{8}", run_id) for run_id in ids)
-    assert sorted(p.name for p in SHIPPED.iterdir() if not p.name.startswith(".")) == sorted(ids)
-    for run_id in ids:
+    shipped = sorted(p.name for p in SHIPPED.iterdir() if not p.name.startswith("."))
+    assert set(ids) <= set(shipped), sorted(set(ids) - set(shipped))
+    for run_id in shipped:
         config = json.loads((SHIPPED / run_id / "manifest.json").read_text())["config"]
         assert RunConfig.from_dict(config).run_id == run_id
 
