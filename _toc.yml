@@ -19,6 +19,8 @@ parts:
       - file: book/06_trot_vs_gallop
       - file: book/07_joint_springs
       - file: book/08_beyond_the_paper
+      - file: book/09_two_learners
+      - file: book/10_energy_and_speed
   - caption: Reference
     chapters:
       - file: book/analysis_plan
