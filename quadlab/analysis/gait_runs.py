@@ -171,3 +171,143 @@ def modal_labels(labels: pd.DataFrame) -> pd.DataFrame:
             row.append(_rates(str(rate) for rate in g["contact_rate"]))
         rows.append(row)
     return pd.DataFrame(rows, columns=columns)
+
+
+# --------------------------------------------------------------------------- gait by measured phase
+
+#: A run whose final distance is below this fraction of its target distance (target speed
+#: times the episode's duration) does not move and has no gait (the analysis plan's amendment
+#: of 2026-12-19, rule 3).
+STALL_FRACTION = 0.25
+
+
+def _phase_columns() -> list[str]:
+    from quadlab.measure.gait_analysis import PHASE_LAGS
+
+    columns = ["run_id", "n_episodes", "contact_rate"]
+    for lag in PHASE_LAGS:
+        columns += [lag, f"{lag}_lo", f"{lag}_hi", f"{lag}_strides"]
+    return [*columns, "foot_frequency_ratio", "standing", "band", "label", "left_right_in_phase"]
+
+
+def phase_table(
+    rollouts_by_run: Mapping[str, Sequence[Rollout]],
+    band: float | None = None,
+    level: float | None = None,
+    n_boot: int | None = None,
+    seed: int = 0,
+    resample_episodes: bool = False,
+) -> pd.DataFrame:
+    """Per run, its gait by measured phase (the analysis plan's amended gait rule,
+    :func:`quadlab.measure.gait_analysis.run_phases`): one row per run, sorted by run id.
+
+    Columns: ``run_id, n_episodes, contact_rate`` (the rate its contacts were read at; the plan
+    reads them at the physics rate, which :func:`load_rollouts_by_run`'s ``physics_contacts``
+    gives), then for each relation of :data:`~quadlab.measure.gait_analysis.PHASE_LAGS`
+    (``lag_fore_lr``: RF after LF, ``lag_hind_lr``: RH after LH, ``lag_fore_hind``: LF after
+    LH) its circular mean over the run's strides and final episodes, the ends ``_lo`` and
+    ``_hi`` of its bootstrap interval (unwrapped around the mean, see
+    :class:`~quadlab.measure.gait_analysis.PhaseEstimate`) and its number of ``_strides``;
+    ``foot_frequency_ratio`` (fastest foot's stride frequency over the slowest's), ``standing``,
+    ``band``, the ``label`` at that band (:func:`~quadlab.measure.gait_analysis.phase_gait_label`,
+    "ambiguous" when the intervals do not decide) and ``left_right_in_phase`` (both left-right
+    intervals inside the in-phase band). :func:`relabel_phases` labels the same intervals at
+    another band. ``band`` defaults to the plan's 0.1, ``level`` to 0.95, ``n_boot`` to 2000;
+    the intervals come from a bootstrap over strides within episodes, as the plan says
+    (``resample_episodes`` adds the episodes to what is resampled,
+    :func:`~quadlab.measure.gait_analysis.phase_interval`).
+    """
+    from quadlab.measure.gait_analysis import (
+        PHASE_BAND,
+        PHASE_BOOTSTRAP,
+        PHASE_LAGS,
+        PHASE_LEVEL,
+        episode_phases,
+        rollout_contacts,
+        run_phases,
+    )
+
+    rows = []
+    for run_id in sorted(rollouts_by_run):
+        episodes, rates = [], []
+        for r in rollouts_by_run[run_id]:
+            contacts, dt, rate = rollout_contacts(r)
+            episodes.append(episode_phases(contacts, dt))
+            rates.append(rate)
+        phases = run_phases(
+            episodes,
+            PHASE_LEVEL if level is None else level,
+            PHASE_BOOTSTRAP if n_boot is None else n_boot,
+            seed,
+            resample_episodes,
+        )
+        row: dict[str, Any] = {"run_id": run_id, "n_episodes": len(episodes), "contact_rate": _rates(rates)}
+        for lag in PHASE_LAGS:
+            est = phases.estimates[lag]
+            row.update({lag: est.mean, f"{lag}_lo": est.lo, f"{lag}_hi": est.hi, f"{lag}_strides": est.n_strides})
+        row["foot_frequency_ratio"] = phases.foot_frequency_ratio
+        row["standing"] = phases.standing
+        rows.append(row)
+    table = pd.DataFrame(rows, columns=_phase_columns()[:-3])
+    return relabel_phases(table, PHASE_BAND if band is None else band)
+
+
+def relabel_phases(table: pd.DataFrame, band: float) -> pd.DataFrame:
+    """A copy of a :func:`phase_table` with ``band``, ``label`` and ``left_right_in_phase``
+    for another band half-width (the intervals do not depend on it)."""
+    from quadlab.measure.gait_analysis import PHASE_LAGS, PhaseEstimate, phase_gait_label
+    from quadlab.util.validate import finite_number
+
+    band = finite_number("band", band, above=0, below=0.25)  # the in-phase and antiphase bands must not meet
+    missing = set(_phase_columns()[:-3]) - set(table.columns)
+    if missing:
+        raise ValueError(f"a phase table lacks columns {sorted(missing)}; make it with phase_table")
+    out = table.copy()
+    labels, in_phase = [], []
+    for _, row in out.iterrows():
+        estimates = {
+            lag: PhaseEstimate(
+                float(row[lag]), float(row[f"{lag}_lo"]), float(row[f"{lag}_hi"]), int(row[f"{lag}_strides"]), 0
+            )
+            for lag in PHASE_LAGS
+        }
+        labels.append(phase_gait_label(estimates, band, float(row["foot_frequency_ratio"]), bool(row["standing"])))
+        in_phase.append(all(_inside(estimates[lag], band) for lag in ("lag_fore_lr", "lag_hind_lr")))
+    out["band"] = band
+    out["label"] = pd.Series(labels, index=out.index, dtype=object)
+    out["left_right_in_phase"] = pd.Series(in_phase, index=out.index, dtype=bool)
+    return out[_phase_columns()]
+
+
+def _inside(estimate: Any, band: float) -> bool:
+    from quadlab.measure.gait_analysis import band_relation
+
+    return band_relation(estimate, 0.0, band) == "inside"
+
+
+def stalled_runs(
+    final_distance: Mapping[str, float],
+    rollouts_by_run: Mapping[str, Sequence[Rollout]],
+    fraction: float = STALL_FRACTION,
+) -> pd.DataFrame:
+    """The plan's stall rule, per run: ``run_id, final_distance, target_distance, stalled``.
+
+    ``final_distance`` maps run id to its final distance (m; the mean over its last
+    evaluations, :func:`quadlab.analysis.claims.run_finals`). The target distance is the
+    target speed times the episode's duration, read from the run's final rollouts (the longest
+    of them: 1000 steps of 0.05 s, 50 s, for the shipped runs). A run is ``stalled`` when its
+    final distance is below ``fraction`` (a quarter) of that; a run without rollouts or
+    without a finite final distance is not judged (``stalled`` False, distances NaN where
+    missing). One row per run of ``rollouts_by_run``, sorted by run id.
+    """
+    from quadlab.util.validate import finite_number
+
+    fraction = finite_number("fraction", fraction, minimum=0, maximum=1)
+    rows = []
+    for run_id in sorted(rollouts_by_run):
+        rs = rollouts_by_run[run_id]
+        target = max((r.target_speed * r.steps * r.dt for r in rs), default=math.nan)
+        dist = float(final_distance.get(run_id, math.nan))
+        stalled = bool(math.isfinite(dist) and math.isfinite(target) and dist < fraction * target)
+        rows.append([run_id, dist, target, stalled])
+    return pd.DataFrame(rows, columns=["run_id", "final_distance", "target_distance", "stalled"])

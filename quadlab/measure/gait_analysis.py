@@ -34,11 +34,19 @@ pairs in phase) and a pace (lateral pairs in phase) are dynamically the same mot
 :func:`classify_gait` calls both "trot-like". For the same reason a transverse and a rotary
 gallop differ only in which hind leg is named left; both are labelled "gallop" and
 :func:`gallop_kind` (``GaitSummary.gallop_kind``) says which footfall order it was.
+
+**Gait by measured phase** (the analysis plan's amendment of 2026-12-19, rule 2): instead of
+comparing a mean lag with a tolerance, :func:`run_phases` measures each run's three phase
+relations (:data:`PHASE_LAGS`) as circular means over its strides and episodes with bootstrap
+intervals (:func:`phase_interval`), and :func:`phase_gait_label` names a gait only when every
+interval it needs lies inside its band (0.1 stride around 0 or 0.5, :data:`PHASE_BAND`);
+otherwise the run is "ambiguous" (:data:`AMBIGUOUS`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
@@ -622,3 +630,262 @@ def analyze_gait(
         if summary.label == "gallop":
             summary.gallop_kind = gallop_kind(summary.lag_fore_lr, summary.lag_hind_lr)
     return summary
+
+
+# --------------------------------------------------------------------------- phases with intervals
+
+#: The three phase relations of the analysis plan's gait rule (its amendment of 2026-12-19,
+#: rule 2): fore left against fore right, hind left against hind right, and fore against hind
+#: on the left, each "j after i" as in :data:`LAG_PAIRS`.
+PHASE_LAGS: dict[str, tuple[str, str]] = {
+    name: LAG_PAIRS[name] for name in ("lag_fore_lr", "lag_hind_lr", "lag_fore_hind")
+}
+
+#: Half-width (stride fractions) of the bands around 0 ("in phase") and 0.5 ("antiphase") in
+#: which an interval must lie for a relation to count (the plan's 0.1).
+PHASE_BAND = 0.1
+
+#: The band half-widths at which the chapters report each gait verdict (the plan names 0.05,
+#: 0.10 and 0.15; the verdict at 0.10 is the one that counts).
+SENSITIVITY_BANDS: tuple[float, ...] = (0.05, 0.075, 0.1, 0.125, 0.15)
+
+#: The label of a record whose intervals do not decide its gait (:func:`phase_gait_label`).
+AMBIGUOUS = "ambiguous"
+
+#: Every label :func:`phase_gait_label` can return.
+PHASE_LABELS: tuple[str, ...] = (*GAIT_LABELS, AMBIGUOUS)
+
+#: Bootstrap replicates and the level of the phase intervals.
+PHASE_BOOTSTRAP = 2000
+PHASE_LEVEL = 0.95
+
+
+@dataclass(frozen=True)
+class EpisodePhases:
+    """What one episode's contacts give the phase rule: the per-stride lags of each
+    :data:`PHASE_LAGS` relation (:func:`stride_lags`, in stride fractions), each foot's number
+    of strides and the time they span (s), and whether all four feet stayed down throughout.
+    Made by :func:`episode_phases`."""
+
+    lags: dict[str, np.ndarray]
+    strides: dict[str, int]
+    stride_time: dict[str, float]
+    standing: bool
+
+
+def episode_phases(contacts: np.ndarray, dt: float, min_phase: float = MIN_PHASE) -> EpisodePhases:
+    """The stride-by-stride lags of one contact record, cleaned of chatter first
+    (:func:`debounce`), as :func:`analyze_gait` measures them."""
+    arr = debounce(_check_contacts(contacts), _check_positive("dt", dt), min_phase)
+    tds = touchdowns(arr)
+    index = {foot: k for k, foot in enumerate(FEET)}
+    lags = {name: stride_lags(tds[index[i]], tds[index[j]]) for name, (i, j) in PHASE_LAGS.items()}
+    strides = {foot: max(len(tds[index[foot]]) - 1, 0) for foot in FEET}
+    span = {foot: float((tds[index[foot]][-1] - tds[index[foot]][0]) * dt) if strides[foot] else 0.0 for foot in FEET}
+    return EpisodePhases(lags=lags, strides=strides, stride_time=span, standing=bool(arr.all()))
+
+
+@dataclass(frozen=True)
+class PhaseEstimate:
+    """A phase relation's circular mean over strides and episodes with its bootstrap interval.
+
+    ``mean`` is in [0, 1); ``lo`` and ``hi`` are the interval's ends, unwrapped around the mean
+    (each within half a stride of it, so ``lo`` may be below 0 and ``hi`` above 1: an interval
+    from 0.97 to 1.02 crosses 0). NaN where nothing was measured, or where the strides' lags
+    cancel out. ``n_strides`` and ``n_episodes`` count what went in.
+    """
+
+    mean: float
+    lo: float
+    hi: float
+    n_strides: int
+    n_episodes: int
+
+    @property
+    def width(self) -> float:
+        return self.hi - self.lo
+
+
+def phase_interval(
+    lags_by_episode: Sequence[np.ndarray | Sequence[float]],
+    level: float = PHASE_LEVEL,
+    n_boot: int = PHASE_BOOTSTRAP,
+    seed: int = 0,
+    resample_episodes: bool = False,
+) -> PhaseEstimate:
+    """The circular mean of per-stride lags pooled over episodes (each stride counts once),
+    with a percentile bootstrap interval at ``level``.
+
+    By default, as the analysis plan's amended gait rule says ("a bootstrap over strides
+    within episodes"), each replicate keeps every episode and draws, within each, as many of
+    its strides as it has, with replacement, and takes the circular mean of what it drew: the
+    episodes are strata, so the interval measures how well the strides pin down the phase of
+    these episodes. With ``resample_episodes`` each replicate first draws the episodes with
+    replacement as well, a two-stage bootstrap (Davison & Hinkley 1997, *Bootstrap Methods
+    and their Application*, sec. 3.8), which adds the episodes' differences from one another
+    to the interval; it is an option, not the plan's rule. The interval holds the central
+    ``level`` of the replicates' deviations from the mean, measured on the circle. Episodes
+    without strides carry nothing and are left out. Deterministic for a given ``seed``.
+    """
+    level = finite_number("level", level, above=0, below=1)
+    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 1:
+        raise ValueError(f"n_boot must be an integer >= 1, got {n_boot!r}")
+    episodes = [np.asarray(e, dtype=float).ravel() for e in lags_by_episode]
+    episodes = [e[np.isfinite(e)] for e in episodes]
+    episodes = [e for e in episodes if e.size]
+    n = sum(e.size for e in episodes)
+    mean = circular_mean(np.concatenate(episodes)) if n else math.nan
+    if not math.isfinite(mean):
+        return PhaseEstimate(mean, math.nan, math.nan, n, len(episodes))
+    rng = np.random.default_rng(seed)
+    units = [np.exp(2j * np.pi * e) for e in episodes]
+    m = len(units)
+    sums = np.zeros(n_boot, dtype=complex)
+    counts = np.zeros(n_boot)
+    picks = rng.integers(0, m, size=(n_boot, m)) if resample_episodes else np.tile(np.arange(m), (n_boot, 1))
+    for slot in range(m):
+        for e, z in enumerate(units):
+            rows = np.flatnonzero(picks[:, slot] == e)
+            if rows.size:
+                sums[rows] += z[rng.integers(0, z.size, size=(rows.size, z.size))].sum(axis=1)
+                counts[rows] += z.size
+    defined = np.abs(sums) > 1e-9 * counts
+    tail = (1.0 - level) / 2
+    if (~defined).mean() > tail:  # too many replicates whose lags cancel out: no interval
+        return PhaseEstimate(mean, math.nan, math.nan, n, m)
+    deviation = (np.angle(sums[defined]) / (2 * np.pi) - mean + 0.5) % 1.0 - 0.5
+    lo, hi = np.quantile(deviation, [tail, 1.0 - tail])
+    return PhaseEstimate(mean, mean + float(lo), mean + float(hi), n, m)
+
+
+def band_relation(estimate: PhaseEstimate, centre: float, band: float = PHASE_BAND) -> str:
+    """Where an interval lies against the band ``centre +/- band`` on the circle: "inside"
+    (wholly within it, ends included), "outside" (no point in common) or "straddles" (it
+    crosses an edge of the band, or it is NaN)."""
+    band = _check_tol(band)
+    lo, hi = estimate.lo, estimate.hi
+    if not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+        return "straddles"
+    if hi - lo >= 1.0:
+        return "straddles"
+    start = (lo - centre + 0.5) % 1.0 - 0.5  # the interval as [start, end] around the centre
+    end = start + (hi - lo)
+    if start >= -band and end <= band:
+        return "inside"
+    if (start > band or end < -band) and end < 1.0 - band:
+        return "outside"
+    return "straddles"
+
+
+def _possible(estimate: PhaseEstimate, centre: float, band: float) -> tuple[bool, ...]:
+    """The truth values "the relation is within band of centre" that the interval allows."""
+    where = band_relation(estimate, centre, band)
+    return (True,) if where == "inside" else (False,) if where == "outside" else (False, True)
+
+
+def _phase_tree(fore_in: bool, fore_anti: bool, hind_in: bool, hind_anti: bool, fh_in: bool, fh_anti: bool) -> str:
+    """:func:`classify_gait`'s decision in terms of the three relations of :data:`PHASE_LAGS`.
+
+    With the hind pair in antiphase (RH half a stride after LH), the diagonal pair LF, RH lands
+    together exactly when LF lands half a stride after LH, so "trot-like" (a trot or a pace)
+    is "fore-hind in phase or in antiphase"."""
+    if fore_in and hind_in:
+        return "pronk" if fh_in else "bound"
+    if fore_in != hind_in:
+        return "half-bound"
+    if fore_anti and hind_anti:
+        return "trot-like" if fh_in or fh_anti else "unclassified"
+    if not fore_anti and not hind_anti:
+        return "gallop"
+    return "unclassified"
+
+
+@dataclass(frozen=True)
+class RunPhases:
+    """A run's phase relations over its episodes (:func:`run_phases`): an estimate per
+    :data:`PHASE_LAGS` relation, each foot's stride frequency (Hz, strides over the time they
+    span, pooled over episodes), and whether every episode stood still on four feet."""
+
+    estimates: dict[str, PhaseEstimate]
+    foot_frequency: dict[str, float]
+    standing: bool
+
+    @property
+    def foot_frequency_ratio(self) -> float:
+        """The fastest foot's stride frequency over the slowest's (NaN with fewer than two)."""
+        finite = [f for f in self.foot_frequency.values() if math.isfinite(f) and f > 0]
+        return max(finite) / min(finite) if len(finite) > 1 else math.nan
+
+    def label(self, band: float = PHASE_BAND, min_strides: int = 2) -> str:
+        """The gait by :func:`phase_gait_label`."""
+        return phase_gait_label(self.estimates, band, self.foot_frequency_ratio, self.standing, min_strides)
+
+    def left_right_in_phase(self, band: float = PHASE_BAND) -> bool:
+        """Whether both pairs' left-right intervals lie inside the in-phase band."""
+        pairs = ("lag_fore_lr", "lag_hind_lr")
+        return all(band_relation(self.estimates[name], 0.0, band) == "inside" for name in pairs)
+
+
+def run_phases(
+    episodes: Sequence[EpisodePhases],
+    level: float = PHASE_LEVEL,
+    n_boot: int = PHASE_BOOTSTRAP,
+    seed: int = 0,
+    resample_episodes: bool = False,
+) -> RunPhases:
+    """Pool a run's episodes (:func:`episode_phases`) into one :class:`RunPhases`: each
+    relation's :func:`phase_interval` over its strides and episodes (``resample_episodes``
+    as there: off, the plan's bootstrap over strides within episodes)."""
+    estimates = {
+        name: phase_interval([ep.lags[name] for ep in episodes], level, n_boot, seed, resample_episodes)
+        for name in PHASE_LAGS
+    }
+    freq = {}
+    for foot in FEET:
+        strides = sum(ep.strides[foot] for ep in episodes)
+        span = sum(ep.stride_time[foot] for ep in episodes)
+        freq[foot] = strides / span if strides and span > 0 else math.nan
+    standing = bool(episodes) and all(ep.standing for ep in episodes)
+    return RunPhases(estimates=estimates, foot_frequency=freq, standing=standing)
+
+
+def phase_gait_label(
+    estimates: Mapping[str, PhaseEstimate],
+    band: float = PHASE_BAND,
+    foot_frequency_ratio: float = math.nan,
+    standing: bool = False,
+    min_strides: int = 2,
+) -> str:
+    """The gait from the intervals of the three :data:`PHASE_LAGS` relations (the plan's
+    amended gait rule), or "ambiguous".
+
+    A relation is "in phase" when its interval lies inside ``0 +/- band`` and "in antiphase"
+    inside ``0.5 +/- band``, "not" either when the interval lies wholly outside that band,
+    and undecided when it straddles an edge. The label is :func:`classify_gait`'s rule
+    (``_phase_tree``) applied to every combination the intervals allow; when they all
+    give one label that is the label, else the run is "ambiguous". Before that, in this
+    order: a relation with fewer than ``min_strides`` strides gives "standing" (``standing``:
+    all feet down throughout) or "unclassified"; feet whose stride frequencies differ by
+    :data:`MIXED_FREQUENCY_RATIO` or more give "mixed-frequency" (the pairs then share no
+    stride in which a fore-hind lag is defined).
+    """
+    band = _check_tol(band)
+    missing = set(PHASE_LAGS) - set(estimates)
+    if missing:
+        raise ValueError(f"estimates lack {sorted(missing)}; expected {list(PHASE_LAGS)}")
+    if any(estimates[name].n_strides < min_strides for name in PHASE_LAGS):
+        return "standing" if standing else "unclassified"
+    if math.isfinite(foot_frequency_ratio) and foot_frequency_ratio >= MIXED_FREQUENCY_RATIO:
+        return "mixed-frequency"
+    options = [(_possible(estimates[name], 0.0, band), _possible(estimates[name], 0.5, band)) for name in PHASE_LAGS]
+    labels = {
+        _phase_tree(fi, fa, hi, ha, xi, xa)
+        for fi in options[0][0]
+        for fa in options[0][1]
+        for hi in options[1][0]
+        for ha in options[1][1]
+        for xi in options[2][0]
+        for xa in options[2][1]
+        if not (fi and fa) and not (hi and ha) and not (xi and xa)  # one point cannot be near both
+    }
+    return labels.pop() if len(labels) == 1 else AMBIGUOUS

@@ -20,6 +20,15 @@ return                    sum_t reward(t) (paper Eq. 1)                       --
 Joint power uses the mean joint speed over each control step (the angle change divided by
 dt), so the work over a step is exact while the motor torque is constant and the joint does
 not reverse within the 0.05 s step.
+
+**At the physics rate** (:func:`physics_rate_energy`, the analysis plan's amendment of
+2026-12-19, rule 4) the same sums run over the physics steps of ``h = dt / frame_skip``
+(0.01 s): positive work ``sum_t sum_k sum_i max(P_ik(t), 0) h`` with ``P_ik(t)`` the torque
+times the angle change over physics step ``k`` divided by ``h`` (the environment's
+``info["joint_power_substeps"]``). The torque is constant over a control step, so the mean of
+the five ``P_ik(t)`` is ``P_i(t)``, and since ``sum_k max(x_k, 0) >= max(sum_k x_k, 0)``, the
+control-rate positive work is never above the physics-rate one; it is below it by the work
+of the joints that reverse within a control step.
 """
 
 from __future__ import annotations
@@ -74,6 +83,64 @@ def abs_work(r: Rollout) -> float:
 
 def positive_work(r: Rollout) -> float:
     return float(np.sum(np.clip(r.joint_power, 0.0, None)) * r.dt)
+
+
+def substep_power(r: Rollout) -> np.ndarray:
+    """The rollout's joint power at every physics step, ``(T, frame_skip, 12)`` W
+    (``Rollout.joint_power_substeps``), checked against its control-rate power: the mean over
+    the physics steps of a control step is that step's ``joint_power`` (the torque is constant
+    over a control step), to the float16 precision a saved ``joint_power`` has.
+
+    Raises ValueError for a rollout without it (one loaded from a file, or recorded with
+    ``env.substep_contacts`` off), of the wrong shape, or disagreeing with ``joint_power``.
+    """
+    sub = r.joint_power_substeps
+    if sub is None:
+        raise ValueError(
+            "the rollout holds no physics-rate joint power (joint_power_substeps is None: loaded from a file, "
+            "or recorded with env.substep_contacts off); replay the episode "
+            "(quadlab.analysis.claims.replay_physics_energy)"
+        )
+    sub = np.asarray(sub, dtype=np.float64)
+    power = np.asarray(r.joint_power, dtype=np.float64)
+    if sub.ndim != 3 or sub.shape[0] != r.steps or sub.shape[1] < 1 or sub.shape[2:] != power.shape[1:]:
+        raise ValueError(
+            f"joint_power_substeps must have shape (T, frame_skip, {power.shape[1] if power.ndim == 2 else 12}) "
+            f"with T = {r.steps} control steps, got {sub.shape}"
+        )
+    # float16 keeps 11 significant bits: a saved joint_power is within 2^-11 of its value. The
+    # last step of a diverged episode is left out: the environment resets the state before it
+    # reports that step's control-rate power.
+    checked = slice(0, r.steps - 1) if r.unstable else slice(None)
+    if not np.allclose(sub[checked].mean(axis=1), power[checked], rtol=2.0**-10, atol=1e-6):
+        raise ValueError(
+            "joint_power_substeps disagrees with joint_power: the mean over the physics steps of a "
+            "control step must be the control step's power"
+        )
+    return sub
+
+
+def physics_rate_energy(r: Rollout) -> dict[str, float]:
+    """Positive work, absolute work, energy per metre and cost of transport of one rollout
+    summed over the physics steps (:func:`substep_power`) rather than the control steps.
+
+    Keys as in :func:`rollout_metrics` (``positive_work``, ``abs_work``, ``energy_per_metre``,
+    ``cost_of_transport``) and ``distance`` (the same in both). ``positive_work`` is
+    ``sum_t sum_k sum_i max(P_ik(t), 0) h`` with ``h = dt / frame_skip``: never below the
+    control-rate value, and above it by the work of joints that reverse within a control step.
+    Raises ValueError for a rollout without physics-rate power.
+    """
+    sub = substep_power(r)
+    h = r.dt / sub.shape[1]
+    d = distance(r)
+    pw = float(np.sum(np.clip(sub, 0.0, None)) * h)
+    return {
+        "distance": d,
+        "positive_work": pw,
+        "abs_work": float(np.sum(np.abs(sub)) * h),
+        "energy_per_metre": pw / d if d > 0 else math.nan,
+        "cost_of_transport": cost_of_transport(pw, r.mass, d),
+    }
 
 
 def cost_of_transport(work: float, mass: float, dist: float) -> float:

@@ -51,6 +51,13 @@ class Rollout:
     dt`` after the start; ``None`` in rollouts recorded before quadlab 0.3, see
     :mod:`quadlab.analysis.replay`). Also ``dt``, ``target_speed``, ``energy_weight``,
     ``mass``, ``gear`` (12,) and ``unstable``.
+
+    ``joint_power_substeps`` (T, frame_skip, 12) W is the joint power at every physics step
+    (the environment's ``info["joint_power_substeps"]``), for the work at the physics rate
+    (:func:`quadlab.measure.metrics.physics_rate_energy`). It lives in memory only:
+    :meth:`to_arrays` leaves it out, so the rollout files keep their format, and a loaded
+    rollout has ``None`` (a replay of the episode recovers it, see
+    :func:`quadlab.analysis.claims.replay_physics_energy`).
     """
 
     velocity: np.ndarray
@@ -70,6 +77,7 @@ class Rollout:
     unstable: bool = False
     foot_contact_substeps: np.ndarray | None = None
     foot_force_substeps: np.ndarray | None = None
+    joint_power_substeps: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -137,7 +145,8 @@ def run_episode(
 
     Returns the :class:`Rollout` and the rendered frames (empty unless ``render``; the env
     must then have ``render_mode="rgb_array"``). An environment with ``substep_contacts``
-    turned off gives a rollout without physics-rate contacts (those fields are None).
+    turned off gives a rollout without physics-rate contacts and power (those fields are
+    None).
     """
     act = as_policy(policy)
     base = env.unwrapped
@@ -156,6 +165,7 @@ def run_episode(
             "foot_force",
             "foot_contact_substeps",
             "foot_force_substeps",
+            "joint_power_substeps",
             "reward",
         )
     }
@@ -178,6 +188,7 @@ def run_episode(
         if substeps:
             cols["foot_contact_substeps"].append(info["foot_contact_substeps"])
             cols["foot_force_substeps"].append(info["foot_force_substeps"])
+            cols["joint_power_substeps"].append(info["joint_power_substeps"])
         cols["reward"].append(reward)
         if render:
             frames.append(env.render())
@@ -186,7 +197,7 @@ def run_episode(
             break
     arrays: dict[str, Any] = {k: np.asarray(v) for k, v in cols.items()}
     if not substeps:
-        arrays["foot_contact_substeps"] = arrays["foot_force_substeps"] = None
+        arrays["foot_contact_substeps"] = arrays["foot_force_substeps"] = arrays["joint_power_substeps"] = None
     rollout = Rollout(
         **arrays,
         dt=base.dt,

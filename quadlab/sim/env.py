@@ -110,7 +110,11 @@ class PlanarQuadrupedEnv(gym.Env):
                            control step (row k at k x 0.01 s after its start; the last row is
                            ``foot_contact``)
     foot_force_substeps    float[frame_skip, 4], the normal forces likewise (N)
-                           (both absent when ``env.substep_contacts`` is set False)
+    joint_power_substeps   float[frame_skip, 12], torque x (joint angle change over each
+                           physics step) / timestep (W): the power at the physics rate, whose
+                           positive part summed over the substeps is the positive work
+                           (:func:`quadlab.measure.metrics.physics_rate_energy`)
+                           (these three absent when ``env.substep_contacts`` is set False)
     unstable               True when the step diverged (the episode then terminates)
     =====================  ==============================================================
 
@@ -140,7 +144,8 @@ class PlanarQuadrupedEnv(gym.Env):
       keep read-only copies; applied controls are always clipped to [-1, 1]); reset returns an
       info dict; ``metadata["render_fps"]``
       follows ``dt``; ``info`` reports contacts at every physics step
-      (``foot_contact_substeps``, ``foot_force_substeps``).
+      (``foot_contact_substeps``, ``foot_force_substeps``) and the joint power there
+      (``joint_power_substeps``).
 
     :param gait: a gait name from :data:`quadlab.sim.gaits.GAITS` or a :class:`~quadlab.sim.gaits.GaitMap`.
     :param target_speed: target forward speed in m/s (the paper uses 3 and 5), at most
@@ -226,6 +231,8 @@ class PlanarQuadrupedEnv(gym.Env):
         self._mapper = self.gait.mapper()
         self._touch = slice(0, len(FEET))  # the four touch sensors come first in sensordata
         self._substep_forces = np.zeros((self.frame_skip, len(FEET)))
+        self._substep_angles = np.zeros((self.frame_skip + 1, self.model.nq - 3))
+        self._inv_timestep = 1.0 / self.model.opt.timestep
         self._touch_view = self.data.sensordata[self._touch]  # a view: follows every step
         #: Read the touch sensors at every physics step (``info["foot_contact_substeps"]``).
         #: A learner that never reads them may set this False: one ``mj_step`` call per
@@ -284,9 +291,13 @@ class PlanarQuadrupedEnv(gym.Env):
         # row is what ``foot_contact`` reports. Same trajectory as ``nstep=frame_skip``.
         forces, touch_now = self._substep_forces, self._touch_view
         if self.substep_contacts:
+            # The joint angles after every physics step too, for the power at the physics rate.
+            angles = self._substep_angles
+            angles[0] = q_before
             for k in range(self.frame_skip):
                 mujoco.mj_step(model, data)
                 forces[k] = touch_now
+                angles[k + 1] = qpos[3:]
         else:
             mujoco.mj_step(model, data, nstep=self.frame_skip)
             forces[-1] = touch_now
@@ -335,6 +346,10 @@ class PlanarQuadrupedEnv(gym.Env):
         if self.substep_contacts:
             info["foot_contact_substeps"] = forces > 0.0
             info["foot_force_substeps"] = forces.copy()
+            # MuJoCo's semi-implicit Euler step moves a joint by timestep x its new velocity, so
+            # the angle change over a physics step is that step's exact mean joint speed.
+            speeds = np.diff(self._substep_angles, axis=0) * self._inv_timestep
+            info["joint_power_substeps"] = torque * speeds
         return self._observation(), reward, unstable, truncated, info
 
     def render(self):
