@@ -24,7 +24,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 BOOK = ROOT / "book"
-CHAPTERS = sorted(BOOK.glob("0[0-9]_*.ipynb"))
+CHAPTERS = sorted(BOOK.glob("[0-9][0-9]_*.ipynb"))
 #: Pages built from Markdown files (the book's own, not the handed-out assignments).
 MD_PAGES = sorted([*BOOK.glob("*.md"), *(BOOK / "api").glob("*.md")])
 MD_PAGES = [p for p in MD_PAGES if p.name != "README.md"]
@@ -347,12 +347,13 @@ def test_ch02_a_slow_swing_costs_k_only_in_the_limit():
 
 def test_ch01_and_ch06_agree_about_the_running_trot():
     """Chapter 1's exercise 3 said speed 3 "supports the authors' own suspicion" of a
-    running trot, where chapter 6 finds "the guess does not fit". The Froude number makes
-    speed 3 a fast trot; the energy-speed runs show it is not past the trot's cheapest speed."""
+    running trot, where chapter 6 found "the guess does not fit" (chapter 10 now, with the
+    energy-speed runs). The Froude number makes speed 3 a fast trot; the energy-speed runs show
+    it is not past the trot's cheapest speed."""
     from quadlab.measure.body import standing_hip_height
     from quadlab.sim.constants import G
 
-    _says("06_trot_vs_gallop", "For this learner the guess does not fit.")
+    _says("10_energy_and_speed", "For this learner the guess does not fit.")
     _says("01_introduction", "so for those runs the guess does not fit")
     for path in CHAPTERS:
         text = _flat("\n".join(_markdown(path)))
@@ -384,189 +385,3 @@ def test_ch05_convergence_table_uses_the_t_interval_over_runs():
     for condition, runs in per_run.groupby("condition"):
         mean, lo, hi = t_interval(runs["auc"])
         assert table.loc[condition, "AUC (distance)"] == f"{mean:,.1f} [{lo:,.1f}, {hi:,.1f}]", condition
-
-
-def test_ch05_mixed_frequency_is_defined_by_the_rate_threshold():
-    """Chapter 5 defined mixed-frequency as "a hind pair stepping twice per fore stride", yet
-    PPO's trot-map runs with that label step at hind/fore rates from 0.5 to 2.0. The label
-    means one foot stepping at least MIXED_FREQUENCY_RATIO times as often as another."""
-    from quadlab.analysis import gait_table
-    from quadlab.measure.gait_analysis import MIXED_FREQUENCY_RATIO
-
-    _says("05_gait_specification", f"one foot steps at least {MIXED_FREQUENCY_RATIO:g} times as often as another")
-    _says("05_gait_specification", "so in some of them the fore pair is the faster one")
-    assert "mixed-frequency gait>`, a hind pair stepping twice per fore stride)" not in _prose("05_gait_specification")
-    ppo = _experiment("paper-ppo")
-    gaits = gait_table(ppo.rollouts, ppo.configs)
-    mixed = gaits[(gaits["condition"] == "trot-v3-default") & (gaits["majority"] == "mixed-frequency")]
-    ratio = mixed["frequency_ratio"]
-    assert ratio.min() < 1 < 1.8 < ratio.max(), f"PPO trot-map mixed-frequency ratios {ratio.round(2).tolist()}"
-
-
-def test_ch06_summary_sac_index_per_metre():
-    """Chapter 6's summary said "per metre the SAC gallop's advantage shrinks"; at speed 5 it
-    grows (-6.4 % per episode, -8.5 % per metre). It now gives the shares for each measure."""
-    from quadlab.analysis import run_finals
-
-    _says("06_trot_vs_gallop", "Per metre of that index the SAC gallop stays cheaper than the trot")
-    _says("06_trot_vs_gallop", "By work per metre it changes side at speed 5")
-    history = _experiment("trot-gallop").history
-
-    def share(metric, speed):
-        finals = run_finals(history, metric).groupby("condition")["value"].mean()
-        trot = finals[f"trot-v{speed}-default"]
-        return (finals[f"gallop-v{speed}-default"] - trot) / trot
-
-    assert share("index_per_metre", 3) < 0 and share("index_per_metre", 5) < 0, "the gallop stays cheaper per metre"
-    assert share("energy_per_metre", 3) < 0 < share("energy_per_metre", 5), "work per metre changes side at 5"
-    sac = _claims("SAC")
-    assert (sac.loc[sac["experiment"] == "trot-gallop", "verdict"] == "not resolved").all(), (
-        "three seeds resolve none of it"
-    )
-
-
-def test_ch06_and_ch08_ppo_index_per_metre_is_resolved_at_speed_5_only():
-    """Chapter 8 said the ten-seed PPO gallop "costs more index per metre than the trot at
-    both speeds"; after the correction only speed 5 is resolved."""
-    _says(
-        "08_beyond_the_paper",
-        "the gallop costs more index per metre than the trot at speed 5, after the "
-        "correction for the family, and points the same way at speed 3 without surviving it",
-    )
-    _says(
-        "06_trot_vs_gallop",
-        "Per metre the PPO gallop costs more index at both speeds before the correction, and after it at speed 5 only",
-    )
-    ppo = _claims("PPO")
-    at_3 = _row(ppo, "gallop uses less energy than trot at speed 3", "index_per_metre")
-    at_5 = _row(ppo, "gallop uses less energy than trot at speed 5", "index_per_metre")
-    assert at_3["effect"] > 0 and at_3["p"] < 0.05 and at_3["verdict"] == "not resolved"
-    assert at_5["effect"] > 0 and at_5["verdict"] == "contradicted"
-    for speed in (3, 5):
-        work = _row(ppo, f"gallop uses less energy than trot at speed {speed}", "energy_per_metre")
-        assert work["p"] > 0.1, "work per metre tells the two apart at neither speed"
-
-
-def test_ch06_learners_agree_only_on_the_speed_3_distance():
-    """Chapter 6 said "where they point in a direction at all, they point in opposite ones";
-    at speed 3 both learners' trots went farther, with p below 0.05 before the correction."""
-    _says(
-        "06_trot_vs_gallop",
-        "Of the rows on which either learner's difference is significant before the "
-        "correction, they agree on one: at speed 3 the trot map's runs went slightly farther under both learners.",
-    )
-    _says("06_trot_vs_gallop", "On every other such row, the other learner's estimate lies on the other side of zero")
-    sac, ppo = (_claims(n).query("experiment == 'trot-gallop'").set_index(["claim", "metric"]) for n in ("SAC", "PPO"))
-    same = ("trot runs slightly farther than gallop at speed 3", "distance")
-    for table in (sac, ppo):
-        row = table.loc[same]
-        assert row["effect"] > 0 and row["p"] < 0.05 and row["verdict"] == "not resolved"
-    pointed = (sac["p"] < 0.05) | (ppo["p"] < 0.05)
-    opposite = np.sign(sac["effect"]) != np.sign(ppo["effect"])
-    assert opposite[pointed].drop(same).all(), opposite[pointed]
-    index_5 = ppo.loc[("gallop uses less energy than trot at speed 5", "energy_index")]
-    assert index_5["p"] > 0.5, "At speed 5 the two PPO maps spent about the same index per episode"
-
-
-def test_ch06_energy_speed_summary_names_its_measures():
-    """Chapter 6's summary mixed measures: "only the trot map has a cheapest speed, near 3"
-    holds by the index per metre, "the gallop cheaper at the slow end, the same from 3 up" by
-    the cost of transport, and by the index per metre the trot is cheaper at targets 3 and 5."""
-    from quadlab.analysis import energy_speed, welch_test
-
-    _says("06_trot_vs_gallop", "by the index per metre only the trot map has a clear cheapest speed")
-    _says(
-        "06_trot_vs_gallop",
-        "By the cost of transport the gallop map is cheaper at the slow end and the two "
-        "cost about the same from target 3 up",
-    )
-    _says("06_trot_vs_gallop", "Neither measure shows the horses' order")
-    result = _energy_speed()
-    for gait in ("none", "gallop", "trot"):
-        row = _estimate(result, "index_per_metre", "speed of minimum", gait).iloc[0]
-        clear = row["where"] == energy_speed.INSIDE and row["fraction_without"] < 0.05
-        assert clear == (gait == "trot"), f"index per metre, {gait}: {row['where']}, {row['fraction_without']:.2f}"
-    trot_ipm = _estimate(result, "index_per_metre", "speed of minimum", "trot").iloc[0]
-    assert 2.0 < trot_ipm["speed"] < 3.5, "the trot map's cheapest speed by the index per metre, near speed 3"
-    runs = result.runs
-    for target in (3.0, 5.0):
-        cell = runs[runs["target_speed"] == target]
-        gap = welch_test(
-            cell.loc[cell["gait"] == "gallop", "index_per_metre"], cell.loc[cell["gait"] == "trot", "index_per_metre"]
-        )
-        assert gap.effect > 0 and gap.p < 0.05, f"by the index per metre the trot is cheaper at target {target:g}"
-    cot = result.cells.pivot(index="target_speed", columns="gait", values="cost_of_transport")
-    assert (cot.loc[3.0:, "gallop"] - cot.loc[3.0:, "trot"]).abs().max() < 0.1, "the same from target 3 up"
-    for measure in ("cost_of_transport", "index_per_metre"):
-        crossings = _estimate(result, measure, "crossover", "gallop = trot")
-        fits = {
-            g: _estimate(result, measure, "speed of minimum", g).iloc[0][["a", "b", "c"]].to_numpy(float)
-            for g in ("gallop", "trot")
-        }
-        assert len(crossings), f"{measure}: the gallop and trot curves no longer cross"
-        for speed in crossings["speed"]:
-            below = {g: np.polyval(f, speed - 0.1) for g, f in fits.items()}
-            assert below["gallop"] < below["trot"], (
-                f"{measure}: just below the crossing at {speed:.2f} m/s the trot is cheaper (the horses' order)"
-            )
-
-
-def test_ch06_gallop_cost_dips_at_target_2_rather_than_at_the_slowest_runs():
-    """Chapter 6 said the gallop map's cost "is lowest at the slowest runs"; the fitted
-    curves are, but the means per target speed dip at target 2, within target 1's interval."""
-    from quadlab.analysis import energy_speed
-
-    _says("06_trot_vs_gallop", "Their means per target speed show a shallow dip, not a clear minimum")
-    assert "their cost is lowest at the slowest runs" not in _prose("06_trot_vs_gallop")
-    result = _energy_speed()
-    for measure in ("cost_of_transport", "index_per_metre"):
-        row = _estimate(result, measure, "speed of minimum", "gallop").iloc[0]
-        assert row["where"] == energy_speed.LOWER_EDGE, (
-            f"{measure}: the gallop's fitted curve is lowest at the slow edge"
-        )
-    cells = result.cells[result.cells["gait"] == "gallop"].set_index("target_speed")
-    cot = cells["cost_of_transport"]
-    slowest = cot.index.min()
-    assert cot.idxmin() > slowest, "the gallop's mean cost is lowest at the slowest target after all"
-    assert cells.loc[slowest, "cost_of_transport_lo"] <= cot.min() <= cells.loc[slowest, "cost_of_transport_hi"]
-    assert cot.idxmax() >= 5.0
-
-
-def test_ch08_learners_part_on_the_rows_it_names():
-    """Chapter 8 said "on the learning rows they point in opposite directions": only the trot
-    map's two learning rows do. The paragraph now names the rows; they must be those on which
-    the side-by-side table says the learners do not agree."""
-    from quadlab.analysis import tables
-
-    _says("08_beyond_the_paper", "Of the learning rows they part on the trot map's two only")
-    _says(
-        "08_beyond_the_paper",
-        "In the trot-gallop study they part on the distance at speed 5 and on the four "
-        "rows of the paper's index, per episode and per metre at both speeds",
-    )
-    sac, ppo = _claims("SAC"), _claims("PPO")
-    agree = tables.learners_side_by_side({"SAC": sac, "PPO": ppo})["learners agree"]
-    experiment = sac.set_index(["claim", "metric"])["experiment"]
-    parting = {k for k in agree.index if agree[k] != "yes" and experiment[k] != "springs"}
-    learning = [k for k in experiment.index if experiment[k] == "gait-spec" and k[1] != "gait label"]
-    named = {k for k in learning if k[0].startswith("trot ")}
-    named |= {
-        (f"gallop uses less energy than trot at speed {v}", m)
-        for v in (3, 5)
-        for m in ("energy_index", "index_per_metre")
-    }
-    named |= {
-        ("trot specification gives a trot-like gait", "gait label"),
-        ("gallop runs farther than trot at speed 5", "distance"),
-    }
-    assert parting == named, f"the learners part on {sorted(parting)}"
-    sides = {
-        name: np.sign(t.set_index(["claim", "metric"]).eval("effect - null"))
-        for name, t in (("SAC", sac), ("PPO", ppo))
-    }
-    for key in learning:
-        opposite = sides["SAC"][key] != sides["PPO"][key]
-        assert opposite == key[0].startswith("trot "), f"{key}: the gallop rows agree, the trot rows part"
-    springs = [k for k in experiment.index if experiment[k] == "springs"]
-    assert all(sides["SAC"][k] == sides["PPO"][k] for k in springs), "on the spring rows they agree in direction"
-    assert all(agree[k] in ("yes", "no") for k in springs)

@@ -30,8 +30,9 @@ NOT_IN_VIEW = {
 
 
 def _code_cells(path: Path):
+    """The code cells but the set-up cell (the same in every chapter; tests/test_notebook_setup.py)."""
     for i, cell in enumerate(json.loads(path.read_text())["cells"]):
-        if cell["cell_type"] == "code":
+        if cell["cell_type"] == "code" and cell.get("id") != "set-up":
             yield i, "".join(cell["source"]), set(cell.get("metadata", {}).get("tags", []))
 
 

@@ -18,7 +18,7 @@ _spec.loader.exec_module(setup)
 def test_every_chapter_starts_with_the_set_up_cell():
     expected = setup.setup_source(setup.configured_url())
     chapters = sorted((ROOT / "book").glob("[0-9][0-9]_*.ipynb"))
-    assert len(chapters) == 8
+    assert len(chapters) == 10, "the ten chapters of _toc.yml"
     for path in setup.notebooks():
         nb = json.loads(path.read_text())
         first = next(c for c in nb["cells"] if c["cell_type"] == "code")
