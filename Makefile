@@ -63,6 +63,21 @@ $(WEB_ASSETS): scripts/fetch_web_assets.py | $(STAMP)
 
 web-assets: $(WEB_ASSETS)
 
+# The policies the book's live players run (book/_static/player; ignored by git): the seed-0
+# runs of quadlab.web.export.PLAYER_CONDITIONS, exported again only when the manifest of a
+# seed-0 run, the exporter or the body it exports (quadlab/sim) changed. Written in _build,
+# then moved in, so a failed export leaves the old set whole.
+PLAYER_POLICIES := book/_static/player/policies/index.js
+$(PLAYER_POLICIES): $(wildcard results/*-s0-*/manifest.json) quadlab/web/export.py $(wildcard quadlab/sim/*.py quadlab/sim/assets/*) | $(STAMP)
+	rm -rf $(BUILD_DIR)/player-policies && mkdir -p $(BUILD_DIR)
+	$(PY) -m quadlab.cli export-web --player-set --results results -o $(BUILD_DIR)/player-policies > /dev/null
+	rm -rf $(@D)
+	mv $(BUILD_DIR)/player-policies $(@D)
+	@echo "exported $$(ls $(@D) | grep -vc '^index.js$$') policies for the book's players into $(@D)"
+
+.PHONY: player-policies
+player-policies: $(PLAYER_POLICIES)
+
 # ---------------------------------------------------------------- tests
 # The one test command. Every step must pass; make stops at the first that fails
 # (pytest's exit code 5, "no tests collected", is a failure too). Each chapter is executed
@@ -83,7 +98,7 @@ book-checks: $(STAMP) browser-deps
 
 # Style and structure: ruff's lint rules and formatter, mypy on the core layers (util, sim,
 # measure, runs), and the layer order of [tool.importlinter] (all configured in pyproject.toml).
-LINTED := quadlab tests scripts book/assignments/grade.py book/findings.py book/_ext
+LINTED := quadlab tests scripts book/assignments/grade.py book/findings.py book/chapters book/_ext
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(LINTED)
 	$(VENV)/bin/ruff format --check $(LINTED)
@@ -118,16 +133,16 @@ grade-solutions: $(STAMP)
 # ---------------------------------------------------------------- book
 # Full build: chapters read the shipped results and run the longer live demos.
 # QUADLAB_BOOK_BUILD=1 makes the prose guards (quadlab.util.prose) fail the build.
-book: $(STAMP) $(WEB_ASSETS)
+book: $(STAMP) $(WEB_ASSETS) $(PLAYER_POLICIES)
 	QUADLAB_BOOK_BUILD=1 QUADLAB_QUICK=0 $(JB) build . $(JB_FLAGS)
 
 # Quick build (used by make test): every budget shrunk through QUADLAB_QUICK=1.
-book-quick: $(STAMP) $(WEB_ASSETS)
+book-quick: $(STAMP) $(WEB_ASSETS) $(PLAYER_POLICIES)
 	QUADLAB_BOOK_BUILD=1 QUADLAB_QUICK=1 $(JB) build . $(JB_FLAGS)
 
 # Student edition: built from a copy of the sources with every solution block removed, so
 # neither the pages nor the notebooks they offer hold one (scripts/student_edition.py).
-book-student: $(STAMP) $(WEB_ASSETS)
+book-student: $(STAMP) $(WEB_ASSETS) $(PLAYER_POLICIES)
 	QUADLAB_BOOK_BUILD=1 QUADLAB_QUICK=$${QUADLAB_QUICK:-0} $(PY) scripts/student_edition.py
 
 browser-deps:
@@ -138,7 +153,7 @@ browser-deps:
 	fi
 
 # ... and a page whose markup broke (tests/data/broken_page) must fail it for each fault.
-BROKEN_PAGE_FAULTS := "raw MyST printed as text" "a code block shows MyST roles" "no reading-time line"
+BROKEN_PAGE_FAULTS := "raw MyST printed as text" "a code block shows MyST roles" "no reading-time line" "the players did not start"
 browser-check: $(STAMP) browser-deps
 	$(PY) scripts/browser_check.py $(HTML_DIR)
 	@rc=0; out=$$($(PY) scripts/browser_check.py tests/data/broken_page --page book/09_broken.html) || rc=$$?; \
@@ -146,7 +161,7 @@ browser-check: $(STAMP) browser-deps
 	  for fault in $(BROKEN_PAGE_FAULTS); do \
 	    if ! grep -q "$$fault" <<< "$$out"; then echo "$$out"; echo "browser check missed: $$fault" >&2; exit 1; fi; \
 	  done; \
-	  echo "browser check: the broken page fails it for each of its three faults, as it must"
+	  echo "browser check: the broken page fails it for each of its four faults, as it must"
 
 # JupyterLab in a real browser (scripts/lab_check.py): chapter 2's MyST renders, its cells run,
 # its slider moves the plot. The check must fail on tests/data/lab_broken.ipynb, run without the

@@ -21,6 +21,9 @@ parts:
       - file: book/08_beyond_the_paper
       - file: book/09_two_learners
       - file: book/10_energy_and_speed
+  - caption: Play
+    chapters:
+      - file: book/play
   - caption: Reference
     chapters:
       - file: book/analysis_plan

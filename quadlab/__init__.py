@@ -38,6 +38,17 @@ from quadlab.util.quick import is_quick, set_quick  # noqa: E402
 
 register_envs()
 
+
+def __getattr__(name: str):
+    # quadlab.play (quadlab/web/play.py), imported on first use: the player's exporter loads
+    # torch and Stable-Baselines3, which a plain ``import quadlab`` does not.
+    if name == "play":
+        from quadlab.web.play import play
+
+        return play
+    raise AttributeError(f"module 'quadlab' has no attribute {name!r}")
+
+
 __all__ = [
     "ENV_ID",
     "GAITS",

@@ -1,4 +1,4 @@
-"""Benchmarks the repository keeps: ``python -m quadlab.bench env``, ``train``, ``learn`` and ``live``.
+"""Benchmarks the repository keeps: ``python -m quadlab.bench env``, ``train``, ``learn``, ``live`` and ``player``.
 
 ``env``: raw ``mujoco.mj_step`` of the same model (``frame_skip`` physics steps per control
 step) against our environment's step with a gait wrapper, measured in interleaved rounds so
@@ -21,6 +21,11 @@ trained for each of ``--seeds`` seeds, one single-threaded process per core. It 
 steps at which each seed's evaluation first ran 100 m within the budget of
 :data:`~quadlab.studies.live_training.DEMO_STEPS` steps. Target: at least 9 of 10 seeds get
 there, and the chapter's own seed does.
+
+``player``: the book's live player (:mod:`quadlab.web.player_bench`): its simulation's speed
+against real time in Node.js and in headless Chromium, per exported policy (target: at least
+10x), the frames per second two players draw side by side (target: 60), and the time from
+pressing play on a fresh page to the first frame (target: at most 3 s).
 """
 
 from __future__ import annotations
@@ -275,7 +280,26 @@ def main(argv: list[str] | None = None) -> int:
     p_live.add_argument("--seeds", type=int, default=10)
     p_live.add_argument("--workers", type=int, default=2)
     p_live.add_argument("--only", type=int, nargs="+", default=None, help="these seeds instead of 0 .. seeds - 1")
+    p_player = sub.add_parser("player", help="the live player: sim speed in Node.js and Chromium, fps, first frame")
+    p_player.add_argument("--rounds", type=int, default=2, help="rounds of the stepping (the best is kept)")
+    p_player.add_argument("--seconds", type=float, default=10.0, help="wall seconds over which the frames are counted")
     args = parser.parse_args(argv)
+    if args.what == "player":
+        from quadlab.web.player_bench import bench_player
+
+        result = bench_player(args.rounds, args.seconds)
+        for where in ("node", "chromium"):
+            for run_id, r in result[where].items():
+                print(f"{where:8} {run_id:36} {r['x_real_time']:6.1f} x real time ({r['sim_s']:.2f} s for 50 s)")
+        for p in result["drawing"]["players"]:
+            print(
+                f"drawing  {p['run_id']:36} {p['fps']:6.1f} frames/s ({p['frame_work_ms']:.2f} ms of work each), "
+                f"clock {p['clock_x_real_time']:.2f} x real time, first frame {p['first_frame_s']:.2f} s after play"
+            )
+        print(json.dumps(result, indent=2))
+        for name, ok in result["met"].items():
+            print(f"{name}: {'target met' if ok else 'TARGET MISSED'}")
+        return 0 if all(result["met"].values()) else 1
     if args.what == "live":
         result = bench_live(args.seeds, args.workers, args.only)
         for r in result["runs"]:

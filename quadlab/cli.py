@@ -1,4 +1,4 @@
-"""The ``quadlab`` command line: train, sweep, status, claims, evaluate, video, figures, fetch-results.
+"""The ``quadlab`` command line: train, sweep, status, claims, evaluate, video, figures, fetch-results, export-web.
 
 (The benchmarks are a separate command, ``python -m quadlab.bench``.)
 
@@ -135,6 +135,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--csv", action="store_true", help="every column as CSV with a header (default: aligned text)")
     p.add_argument("--results", default="results", type=_path, help="results folder (default: results)")
+    p.add_argument(
+        "--gait-rule",
+        choices=("modal", "phase"),
+        default="modal",
+        help="gait rows by each run's modal label (default) or by measured phase (the plan's amendment, rules 2-3)",
+    )
+    p.add_argument(
+        "--family",
+        choices=("original", "amended"),
+        default="original",
+        help="the Holm family as first planned (default) or amended: duplicates and undecidable rows out (rule 1)",
+    )
+    p.add_argument(
+        "--energy-rate",
+        choices=("control", "physics", "control-replay"),
+        default="control",
+        help="work per metre and cost of transport from the history (default) or the physics-rate table (rule 4)",
+    )
+    p.add_argument(
+        "--physics-energy",
+        type=_path,
+        default=None,
+        help="the physics-rate table's folder for --energy-rate (default: book/data/physics_energy)",
+    )
     _add_quick(p)
 
     p = sub.add_parser("evaluate", help="evaluate a finished run's policy")
@@ -168,6 +192,26 @@ def build_parser() -> argparse.ArgumentParser:
         "--to", type=_path, default=None, help="where to put them (default: $QUADLAB_RESULTS, else a per-user folder)"
     )
     p.add_argument("--replace", action="store_true", help="fetch them again where runs are already")
+    p.add_argument(
+        "--book-modules",
+        type=_path,
+        default=None,
+        metavar="DIR",
+        help="also copy the book's own modules (book/chapters, book/findings.py) into DIR, beside a chapter "
+        "opened outside the repository",
+    )
+
+    p = sub.add_parser("export-web", help="export finished runs' policies for the book's live players")
+    p.add_argument("runs", nargs="*", type=_path, help="run folders (results/<run_id>)")
+    p.add_argument(
+        "-o",
+        "--output",
+        type=_path,
+        required=True,
+        help="a .json or .js file (one run; .js loads from file://), or a folder: <run_id>.js each and index.js",
+    )
+    p.add_argument("--player-set", action="store_true", help="also the runs the book's players use, from --results")
+    p.add_argument("--results", default="results", type=_path, help="results folder (default: results)")
     return parser
 
 
@@ -267,6 +311,8 @@ def _check_args(args) -> None:
     _check_folder("--results", getattr(args, "results", None), must_exist=args.command in ("status", "figures"))
     if args.command == "claims":
         _check_folder("--results", args.results, must_exist=True)
+        if args.physics_energy is not None and args.energy_rate == "control":
+            raise ValueError("--physics-energy is read with --energy-rate physics or control-replay only")
     _check_folder("--cache", getattr(args, "cache", None))
     if args.command == "figures":
         _check_folder("-o", args.output)
@@ -298,6 +344,19 @@ def _check_args(args) -> None:
         integer("--steps", args.steps)
         for name, value in zip(("W", "H"), args.size):
             integer(f"--size {name}", value)
+    if args.command == "export-web":
+        if args.player_set:
+            _check_folder("--results", args.results, must_exist=True)
+        if not args.runs and not args.player_set:
+            raise ValueError("give a run folder, or --player-set for the runs the book's players use")
+        suffix = args.output.suffix.lower()
+        if suffix in (".json", ".js"):
+            if len(args.runs) != 1 or args.player_set:
+                raise ValueError(f"-o {args.output}: a {suffix} file holds one run; give a folder for several")
+        elif suffix:
+            raise ValueError(f"-o {args.output}: unknown suffix {suffix!r}; give a .json or .js file, or a folder")
+        else:
+            _check_folder("-o", args.output)
 
 
 #: OS errors that, about a path the user named, are the user's to fix (not a bug).
@@ -445,7 +504,22 @@ def _dispatch(args) -> int:
             raise ValueError(f"{args.experiment}: none of its {found.n_total} runs is finished in {args.results}")
         # the plan's gait labels: contacts at the physics rate (replayed for older runs)
         rollouts = load_rollouts_by_run(found.finished, args.results, physics_contacts=True)
-        table = claims_table(found.history, rollouts)
+        energy = None
+        if args.energy_rate != "control":
+            from quadlab.analysis.claims import load_physics_energy
+
+            try:
+                energy = load_physics_energy(args.physics_energy, args.results)
+            except FileNotFoundError as err:  # no table written yet: say where, in one line
+                raise ValueError(str(err)) from None
+        table = claims_table(
+            found.history,
+            rollouts,
+            gait_rule=args.gait_rule,
+            family=args.family,
+            energy_rate=args.energy_rate,
+            physics_energy=energy,
+        )
         print(table.to_csv(index=False, float_format="%.6g") if args.csv else claims_text(table), end="")
         return 0
     if args.command == "evaluate":
@@ -492,6 +566,22 @@ def _dispatch(args) -> int:
             if got.copied
             else f"{got.n_runs} shipped runs are already in {got.folder} (--replace fetches them again)"
         )
+        if args.book_modules is not None:
+            from quadlab.analysis.shipped import fetch_book_modules
+
+            written = fetch_book_modules(args.source, args.url, args.book_modules)
+            print(f"{len(written)} of the book's modules copied into {Path(args.book_modules).resolve()}")
+        return 0
+    if args.command == "export-web":
+        from quadlab.web.export import export_policy, export_runs, player_runs, write_export
+
+        runs = [*args.runs, *(player_runs(args.results) if args.player_set else [])]
+        if args.output.suffix:
+            written = [write_export(export_policy(runs[0]), args.output)]
+        else:
+            written = export_runs(runs, args.output)
+        for path in written:
+            print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB)")
         return 0
     raise AssertionError(args.command)
 

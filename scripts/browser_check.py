@@ -16,7 +16,13 @@ selenium. A page fails when
 - an <img> did not load (naturalWidth == 0),
 - a <video> reports an error or does not reach readyState >= 1 (metadata loaded) in time,
 - a cell shows an error output (a traceback) in the page,
-- a same-site link or resource (href/src) does not answer with HTTP 200.
+- a same-site link or resource (href/src) does not answer with HTTP 200,
+- it holds live players (``book/_static/player``) and, opened again from ``file://`` (as a
+  reader opens a copy of the book on disk) with each play button pressed, a player does not
+  start, its clock does not keep the wall clock's pace within 10 %, its robot does not advance
+  at its policy's speed within 10 % (the speed Python recorded from the same start, after its
+  first 2.5 s), it shows an error, the console holds a SEVERE message, or the page requests
+  anything outside ``file://``.
 
 One line per page is printed, and a full-page PNG screenshot of each page is written to
 _build/screenshots/ (next to the html folder) for humans to look at. Exit status: 0 when
@@ -45,6 +51,15 @@ PAGE_LOAD_TIMEOUT_S = 60
 MEDIA_TIMEOUT_S = 20
 WINDOW = (1280, 900)
 MAX_SCREENSHOT_HEIGHT = 12000
+#: The live players' check: simulated seconds before the speed is measured (Python's recorded
+#: trace, which gives the policy's speed, starts there), the wall seconds it is measured over,
+#: and the largest relative error allowed in the clock's pace and in the speed.
+PLAYER_WARMUP_S = 2.5
+PLAYER_WINDOW_S = 5.0
+PLAYER_TOLERANCE = 0.10
+PLAYER_START_TIMEOUT_S = 60
+#: How long a page's players may take to appear once it has loaded (player.js reads a few kB).
+PLAYER_LOAD_TIMEOUT_S = 15
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
@@ -97,7 +112,7 @@ def toc_pages(repo: Path) -> list[str]:
     return [re.sub(r"\.(ipynb|md|rst)$", "", f) + ".html" for f in files]
 
 
-def make_driver(profile: Path):
+def make_driver(profile: Path, network_log: bool = False):
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -118,7 +133,8 @@ def make_driver(profile: Path):
         f"--user-data-dir={profile}",
     ):
         options.add_argument(arg)
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    # network_log: Chromium's performance log too, whose Network events list every request
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL", **({"performance": "ALL"} if network_log else {})})
     driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
     driver.set_page_load_timeout(PAGE_LOAD_TIMEOUT_S)
     driver.set_script_timeout(MEDIA_TIMEOUT_S + 10)
@@ -219,6 +235,104 @@ _ERROR_OUTPUTS_JS = """
 return Array.from(document.querySelectorAll('.cell_output .output.traceback, .cell_output .output.error'))
   .map(e => e.innerText.slice(0, 300));
 """
+
+
+# The live players of a page (book/_static/player/player.js publishes each one's state on its
+# root element) and the page's clock.
+_PLAYERS_JS = """
+return {
+  roots: document.querySelectorAll('.quadlab-player').length,
+  started: window.QuadlabPlayer ? QuadlabPlayer.players.length : null,
+  players: Array.from(document.querySelectorAll('.quadlab-player')).map(r => Object.assign({}, r.dataset)),
+  now: performance.now(),
+};
+"""
+_RESOURCE_URLS_JS = "return performance.getEntriesByType('resource').map(e => e.name);"
+
+
+def _requested(driver) -> set[str]:
+    """The URLs the page requested (Chromium's performance log, as make_driver's network_log)."""
+    import json
+
+    urls = set()
+    for entry in driver.get_log("performance"):
+        message = json.loads(entry["message"])["message"]
+        if message["method"] == "Network.requestWillBeSent":
+            urls.add(message["params"]["request"]["url"])
+    return urls
+
+
+def check_players(driver, html_dir: Path, page: str) -> tuple[list[str], str]:
+    """Open ``page`` from ``file://``, press every play button, and measure each robot over
+    :data:`PLAYER_WINDOW_S` of wall time once it has run :data:`PLAYER_WARMUP_S` simulated
+    seconds. Returns the failures and a one-line summary."""
+    from selenium.common.exceptions import WebDriverException
+    from selenium.webdriver.common.by import By
+
+    failures: list[str] = []
+    driver.get_log("browser"), driver.get_log("performance")  # drop what came before
+    driver.get((html_dir / page).as_uri())
+    deadline = time.time() + PLAYER_LOAD_TIMEOUT_S
+    state = driver.execute_script(_PLAYERS_JS)
+    while time.time() < deadline and state["started"] != state["roots"]:
+        time.sleep(0.2)
+        state = driver.execute_script(_PLAYERS_JS)
+    if state["started"] != state["roots"]:
+        return [f"{state['roots']} live players, but the players did not start (is player.js loaded?)"], ""
+    try:
+        for button in driver.find_elements(By.CSS_SELECTOR, ".quadlab-player .qp-play"):
+            driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", button)
+            button.click()
+    except WebDriverException as err:
+        return [f"could not press a player's play button: {str(err).splitlines()[0]}"], ""
+
+    def ready(s) -> bool:
+        return all(p.get("state") == "error" or float(p.get("simTime", 0)) >= PLAYER_WARMUP_S for p in s["players"])
+
+    deadline = time.time() + PLAYER_START_TIMEOUT_S
+    state = driver.execute_script(_PLAYERS_JS)
+    while time.time() < deadline and not ready(state):
+        time.sleep(0.2)
+        state = driver.execute_script(_PLAYERS_JS)
+    first = state
+    if ready(first):
+        time.sleep(PLAYER_WINDOW_S)
+    last = driver.execute_script(_PLAYERS_JS)
+    driver.execute_script("QuadlabPlayer.players.forEach(p => p.pause());")
+    wall = (last["now"] - first["now"]) / 1000
+    summary = []
+    for k, (a, b) in enumerate(zip(first["players"], last["players"])):
+        name = f"player {k + 1} ({b.get('runId', '?')})"
+        if b.get("error") or b.get("state") != "playing":
+            failures.append(f"{name}: {b.get('error') or 'state ' + str(b.get('state'))} (it did not play)")
+            continue
+        if float(a.get("simTime", 0)) < PLAYER_WARMUP_S:
+            failures.append(f"{name}: not {PLAYER_WARMUP_S} simulated seconds within {PLAYER_START_TIMEOUT_S} s")
+            continue
+        rate = float(b.get("rate", 1))
+        pace = (float(b["simTime"]) - float(a["simTime"])) / wall / rate
+        line = f"{name}: clock at {pace:.2f} x real time"
+        if abs(pace - 1) > PLAYER_TOLERANCE:
+            failures.append(f"{name}: its clock ran at {pace:.2f} x the wall clock's pace (within 10 % of 1 asked)")
+        if "policySpeed" in b and "motorsOff" not in b:
+            speed, expected = (float(b["distance"]) - float(a["distance"])) / wall, float(b["policySpeed"]) * rate
+            line += f", {speed:.2f} m/s against the policy's {expected:.2f} m/s"
+            if abs(speed / expected - 1) > PLAYER_TOLERANCE:
+                failures.append(
+                    f"{name}: advanced at {speed:.2f} m/s over {wall:.1f} s, the policy's speed is {expected:.2f} m/s "
+                    f"({speed / expected - 1:+.0%}, within 10 % asked)"
+                )
+        if "firstFrameMs" in b:
+            line += f", first frame {float(b['firstFrameMs']) / 1000:.1f} s after play"
+        summary.append(line)
+    for entry in driver.get_log("browser"):
+        if entry.get("level") == "SEVERE":
+            failures.append(f"console error (from file://): {short(entry.get('message', ''), 300)}")
+    local = ("file:", "data:", "blob:")
+    urls = _requested(driver) | set(driver.execute_script(_RESOURCE_URLS_JS))
+    for url in sorted(u for u in urls if not u.startswith(local)):
+        failures.append(f"a request left file://: {short(url)}")
+    return failures, "; ".join(summary)
 
 
 def short(url: str, limit: int = 90) -> str:
@@ -411,7 +525,7 @@ def main(argv: list[str] | None = None) -> int:
         from selenium.common.exceptions import WebDriverException
 
         try:
-            driver = make_driver(profile)
+            driver = make_driver(profile, network_log=True)
         except WebDriverException as err:
             print(f"error: could not start Chromium through chromedriver: {err}", file=sys.stderr)
             return 2
@@ -424,6 +538,14 @@ def main(argv: list[str] | None = None) -> int:
             page_failures = check_page(driver, base, page, shots, link_cache)
             if page_failures:
                 failures.setdefault(page, []).extend(page_failures)
+        driver.get_log("performance")  # the pages above, served by http: not the file:// check's
+        for page in pages:
+            if 'class="quadlab-player' not in (html_dir / page).read_text(errors="replace"):
+                continue
+            player_failures, summary = check_players(driver, html_dir, page)
+            print(f"{'ok' if not player_failures else 'FAIL':4} {page} from file://, players pressed: {summary or '-'}")
+            if player_failures:
+                failures.setdefault(page, []).extend(player_failures)
     finally:
         if driver is not None:
             driver.quit()

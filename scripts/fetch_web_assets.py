@@ -1,13 +1,19 @@
-"""Fetch the JavaScript the built book needs, so that it reads offline (math, widgets).
+"""Fetch the JavaScript the built book needs, so that it reads offline (math, widgets, physics).
 
 Sphinx and myst-nb load MathJax 3, RequireJS and the Jupyter widgets' HTML manager from
 public CDNs by default; on a laptop without a network the book then shows raw TeX and
-empty widgets. This script downloads pinned releases of the three packages from the npm
-registry (no Node.js needed), checks each tarball against the registry's sha512
-integrity, and unpacks the files the book uses into ``book/_static/offline/`` (ignored by
-git; ``_config.yml`` points the build at them). Tarballs are cached in
-``$QUADLAB_CACHE/web`` (default ``~/.cache/quadlab/web``), so a fresh clone fetches
-nothing twice.
+empty widgets. The book's live players (``book/_static/player``) run MuJoCo itself, compiled
+to WebAssembly (the npm package ``mujoco-js``). This script downloads pinned releases of the
+four packages from the npm registry (no Node.js needed), checks each tarball against the
+registry's sha512 integrity, and unpacks the files the book uses into
+``book/_static/offline/`` (ignored by git; ``_config.yml`` points the build at them).
+Tarballs are cached in ``$QUADLAB_CACHE/web`` (default ``~/.cache/quadlab/web``), so a fresh
+clone fetches nothing twice.
+
+``mujoco-js`` ships one ES module (the wasm inlined). Chromium refuses ES modules on a page
+opened from ``file://``, so it is unpacked as a classic script (:func:`classic_script`):
+``export default loadMujoco`` becomes the global ``loadMujoco`` and ``import.meta.url`` the
+script's own address; nothing else changes.
 
     python scripts/fetch_web_assets.py          # make does this before building the book
     python scripts/fetch_web_assets.py --check  # exit 1 if the unpacked files are missing
@@ -85,12 +91,70 @@ PACKAGES: list[dict] = [
         ],
         "strip": "package/dist/",
     },
+    {
+        # MuJoCo 3.3.8 compiled to WebAssembly (one file, the wasm inlined): the book's players.
+        "name": "mujoco-js",
+        "version": "0.0.7",
+        "license": "Apache-2.0",
+        "integrity": "sha512-MXCudYo+QCncFEQVxDy9GjELOGRNKsSucKpHgz9hNeRSWXP01xhtZr5GNvY30Rvs/mtfV/jPb3uIsiYXPJ2V2g==",
+        "target": "mujoco",
+        # Not its package.json: its "type": "module" would make Node.js read the classic script
+        # as a module again.
+        "keep": ["package/dist/mujoco_wasm.js", "package/README.md"],
+        "strip": "package/dist/",
+        # the ES module, rewritten as a classic script (see classic_script)
+        "classic": "mujoco_wasm.js",
+    },
 ]
 
 #: Paths the book's configuration uses, relative to ``_static``.
 MATHJAX_PATH = "offline/mathjax/tex-mml-chtml.js"
 REQUIREJS_PATH = "offline/requirejs/require.js"
 WIDGETS_PATH = "offline/html-manager/embed-amd.js"
+#: The physics of the players (book/_static/player), as a classic script defining ``loadMujoco``.
+MUJOCO_PATH = "offline/mujoco/mujoco_wasm.js"
+
+#: What the classic script puts where the module read ``import.meta.url``: its own address,
+#: taken while it runs (``document.currentScript`` is gone once the page calls ``loadMujoco``),
+#: or under Node.js its file's URL.
+_SCRIPT_URL = (
+    '(typeof document !== "undefined" && document.currentScript ? document.currentScript.src'
+    ' : typeof __filename !== "undefined" ? require("url").pathToFileURL(__filename).href : "")'
+)
+
+
+def classic_script(module: bytes) -> bytes:
+    """``mujoco-js``'s ES module as a classic script, for pages opened from ``file://``.
+
+    The module's one ``export default loadMujoco;`` becomes ``globalThis.loadMujoco`` (and
+    ``module.exports`` under Node.js's ``require``); its ``import.meta.url`` reads the script's
+    own address, taken when the script runs. The whole is wrapped in a strict-mode function,
+    as a module's code is strict. Refuses (SystemExit) a file that does not have exactly that
+    shape, so that a new release cannot be rewritten wrongly unnoticed."""
+    text = module.decode("utf-8")
+    export = "export default loadMujoco;"
+    if (
+        text.count(export) != 1
+        or text.count("import.meta.url") < 1
+        or "import.meta" in text.replace("import.meta.url", "")
+    ):
+        raise SystemExit(
+            "fetch_web_assets: mujoco-js does not have the expected shape (one `export default loadMujoco;`, "
+            "import.meta only as import.meta.url); update classic_script for this release"
+        )
+    body = text.replace("import.meta.url", "__quadlabScriptUrl").replace(
+        export,
+        "globalThis.loadMujoco = loadMujoco;\n"
+        'if (typeof module !== "undefined" && module.exports) module.exports = loadMujoco;',
+    )
+    head = (
+        "// mujoco-js (Apache-2.0, Google DeepMind), rewritten as a classic script by\n"
+        "// scripts/fetch_web_assets.py: its default export became the global loadMujoco and its\n"
+        "// module URL the script's own address (browsers refuse ES modules from file://).\n"
+        '(function () {\n"use strict";\n'
+        f"var __quadlabScriptUrl = {_SCRIPT_URL};\n"
+    )
+    return (head + body + "\n})();\n").encode("utf-8")
 
 
 def tarball_url(name: str, version: str) -> str:
@@ -161,7 +225,8 @@ def unpack(pkg: dict, data: bytes, into: Path) -> int:
                 raise SystemExit(f"fetch_web_assets: refusing member {member.name!r} of {pkg['name']}")
             out = into / pkg["target"] / rel
             out.parent.mkdir(parents=True, exist_ok=True)
-            out.write_bytes(tar.extractfile(member).read())
+            content = tar.extractfile(member).read()
+            out.write_bytes(classic_script(content) if rel == pkg.get("classic") else content)
             count += 1
     return count
 
@@ -204,7 +269,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="only check that the files are in place")
     args = parser.parse_args(argv)
     if args.check:
-        ok = is_current() and all((VENDOR.parent / p).is_file() for p in (MATHJAX_PATH, REQUIREJS_PATH, WIDGETS_PATH))
+        ok = is_current() and all(
+            (VENDOR.parent / p).is_file() for p in (MATHJAX_PATH, REQUIREJS_PATH, WIDGETS_PATH, MUJOCO_PATH)
+        )
         print(f"fetch_web_assets: {'in place' if ok else 'missing or outdated'}: {VENDOR.relative_to(REPO)}")
         return 0 if ok else 1
     fetch()

@@ -40,17 +40,22 @@ if importlib.util.find_spec("quadlab") is None:
     package = f"quadlab[notebooks] @ git+{{REPOSITORY}}"
     subprocess.check_call([sys.executable, "-m", "pip", "install", "--quiet", package])
     importlib.invalidate_caches()
-from quadlab.analysis.shipped import ShippedResultsMissing, results_root
+from quadlab.analysis.shipped import ShippedResultsMissing, results_root, user_results_dir
 
 try:
-    results_root()
+    found = results_root()
 except ShippedResultsMissing as missing:
-    if INSTALL:  # `quadlab fetch-results`: the shipped runs of the commit just installed
+    found = None
+    if INSTALL:  # `quadlab fetch-results`: the shipped runs of the commit just installed, and the book's modules
         from quadlab.cli import main as quadlab_command
 
-        quadlab_command(["fetch-results"])
+        quadlab_command(["fetch-results", "--book-modules", "."])
     else:
-        print(missing)  # the chapters that read the shipped runs stop with this message"""
+        print(missing)  # the chapters that read the shipped runs stop with this message
+if INSTALL and found == user_results_dir() and importlib.util.find_spec("chapters") is None:
+    from quadlab.cli import main as quadlab_command  # outside a repository: the book's modules, beside this notebook
+
+    quadlab_command(["fetch-results", "--book-modules", "."])"""
 
 
 def notebooks() -> list[Path]:

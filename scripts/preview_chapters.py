@@ -34,7 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     toc = out / "_toc.yml"
     entries = "".join(f"      - file: book/{name}\n" for name in args.chapters)
-    toc.write_text(f"format: jb-book\nroot: book/index\nparts:\n  - caption: Chapters\n    numbered: 1\n    chapters:\n{entries}")
+    head = "format: jb-book\nroot: book/index\nparts:\n  - caption: Chapters\n    numbered: 1\n    chapters:\n"
+    toc.write_text(head + entries)
     env = dict(os.environ, QUADLAB_BOOK_BUILD="1", QUADLAB_QUICK="0" if args.full else "1")
     env.pop("MPLBACKEND", None)
     env.setdefault("MUJOCO_GL", "egl")

@@ -290,6 +290,73 @@ def fetch_results(
     return FetchedResults(target, n_runs, copied=True)
 
 
+#: The book's own modules that its chapters import: what each chapter says about its results
+#: (``book/chapters``) and the "What holds up" box (``book/findings.py``).
+BOOK_MODULES = ("chapters", "findings.py")
+
+
+def _book_module_members(names: list[str]) -> dict[str, PurePosixPath]:
+    """Archive member -> its path beside a notebook, for the book's modules (``.py`` files of
+    ``book/chapters`` and ``book/findings.py``, at the top of the archive or one folder down)."""
+    out = {}
+    for name in names:
+        parts = PurePosixPath(name).parts
+        if ".." in parts or name.startswith("/") or not name.endswith(".py"):
+            continue
+        for depth in (0, 1):
+            inside = parts[depth + 1 :]
+            if len(parts) > depth + 1 and parts[depth] == "book" and inside and inside[0] in BOOK_MODULES:
+                if (inside[0], len(inside)) in (("findings.py", 1), ("chapters", 2)):
+                    out[name] = PurePosixPath(*inside)
+                break
+    return out
+
+
+def fetch_book_modules(source: str | Path | None = None, url: str | None = None, dest: str | Path = ".") -> list[Path]:
+    """Copy the book's own modules (:data:`BOOK_MODULES`) into ``dest``, so that a chapter
+    opened outside the repository (Colab, a fresh JupyterHub) imports them from its folder:
+    ``quadlab fetch-results --book-modules DIR``. ``source`` and ``url`` as for
+    :func:`fetch_results` (default: where pip installed this package from). Each file is
+    written under a temporary name and renamed, so an interrupted fetch leaves no half file.
+    Returns the files written."""
+    if source is None and url is None:
+        origin = install_origin()
+        if origin is None:
+            raise ValueError(f"this quadlab was installed from neither a clone nor GitHub, so: {_FETCH_HINT}")
+        source, url = (None, origin) if "://" in origin else (origin, None)
+    what = f"--url {url}" if url is not None else f"--from {source}"
+    files: dict[PurePosixPath, bytes] = {}
+    with tempfile.TemporaryDirectory(prefix=".quadlab-book-") as scratch:
+        path = _download(url, Path(scratch), what) if url is not None else Path(str(source)).expanduser().resolve()
+        if path.is_dir():
+            book = path / "book"
+            found = [*sorted((book / "chapters").glob("*.py")), book / "findings.py"]
+            files = {PurePosixPath(p.relative_to(book).as_posix()): p.read_bytes() for p in found if p.is_file()}
+        elif zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as z:
+                files = {inside: z.read(name) for name, inside in _book_module_members(z.namelist()).items()}
+        elif path.is_file() and tarfile.is_tarfile(path):
+            with tarfile.open(path) as t:
+                members = {m.name: m for m in t.getmembers() if m.isfile()}
+                for name, inside in _book_module_members(list(members)).items():
+                    member = t.extractfile(members[name])
+                    assert member is not None  # a regular file
+                    files[inside] = member.read()
+        else:
+            raise ValueError(f"{what}: no such folder, or neither a .zip nor a .tar.gz archive; {_FETCH_HINT}")
+    if not any(p.parts[0] == "chapters" for p in files):
+        raise ValueError(f"{what}: it holds no book/chapters/*.py; give a clone of the repository or its archive")
+    written = []
+    for inside, data in sorted(files.items()):
+        target = Path(dest).expanduser().resolve() / inside
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".{target.name}.partial")
+        partial.write_bytes(data)
+        partial.replace(target)
+        written.append(target)
+    return written
+
+
 @dataclass(frozen=True)
 class TrainingCost:
     """What training the finished runs of one experiment cost, from their manifests
