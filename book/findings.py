@@ -142,7 +142,7 @@ def holds_up_html(results_dir: str | None = None) -> str:
     the book build and to their notebooks in JupyterLab."""
     from html import escape
 
-    from quadlab.util.prose import building_book
+    from quadlab.util.live_glue import building_book
 
     ext = ".html" if building_book() else ".ipynb"
     head = "".join(f"<th>{label}, {seeds} seeds</th>" for label, _, seeds in LEARNERS)

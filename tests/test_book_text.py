@@ -277,28 +277,6 @@ def test_ch08_claims_caption_does_not_read_an_uncorrected_interval_as_a_verdict(
                 assert "not corrected" in caption, f"{path.name}: caption reads intervals as verdicts: {caption!r}"
 
 
-@pytest.mark.parametrize("experiment", ["gait-spec", "trot-gallop", "springs", None])
-def test_learners_agree_column_matches_the_list_under_it(experiment):
-    """The side-by-side tables of chapters 5 to 7 said "learners agree: yes" on rows that the
-    list under them calls "opposite directions". Every row the list names must say otherwise
-    in the column, and every row the column does not mark must be absent from the list."""
-    from quadlab.analysis import tables
-
-    both = {name: _claims(name) for name in ("SAC", "PPO")}
-    if experiment:
-        both = {name: t[t["experiment"] == experiment] for name, t in both.items()}
-    side = tables.learners_side_by_side(both)
-    lines = tables.describe_learner_differences(both)
-    for (claim, metric), agree in side["learners agree"].items():
-        named = [line for line in lines if line.startswith(f"{claim} ({metric}; ")]
-        if agree == "yes":
-            assert not named, f"'learners agree: yes' beside a row the list says they part on: {named}"
-        elif agree != "no data":
-            assert named, f"'learners agree: {agree}' on {claim} ({metric}), which the list does not name"
-            why = "different verdicts" if agree == "no" else "opposite directions"
-            assert why in named[0], (agree, named[0])
-
-
 def test_ch03_trot_rhythm_strides_in_whole_physics_steps():
     """Chapter 3 said the 3 Hz trot rhythm strides 3.03 times a second "because the stride is
     measured in whole control steps (seven steps of 0.05 s)", which gives 2.86. The stride is

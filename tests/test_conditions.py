@@ -19,7 +19,7 @@ import pytest
 
 from quadlab.analysis import claims_table, convergence_summary, energy_during_learning, learning_curves
 from quadlab.analysis.energy_speed import run_table
-from quadlab.analysis.tables import describe_gait_labels, final_table, lagging_runs, learner_table
+from quadlab.analysis.tables import final_table, lagging_runs, learner_table
 from quadlab.cli import main
 from quadlab.runs.config import LEARNER_SETTINGS, RunConfig, condition_differences, condition_labels
 from quadlab.runs.experiments import experiment_configs
@@ -262,16 +262,6 @@ def test_energy_speed_refuses_to_pool_two_energy_weights_along_a_gaits_curve(mix
         run_table(ppo, hip_height=0.5)
     ppo.loc[ppo["seed"] == 1, "condition_key"] = RunConfig(algo="ppo", gait="gallop", target_speed=5).condition_key
     run_table(ppo, hip_height=0.5)  # the target speed is the curve's axis: pooled on purpose
-
-
-def test_gait_descriptions_refuse_to_pool_two_learners():
-    from quadlab.analysis.gait_runs import gait_table
-
-    configs = [RunConfig(gait="trot", algo=a, seed=0) for a in ("sac", "ppo")]
-    gaits = gait_table({c.run_id: [] for c in configs}, configs)
-    with pytest.raises(ValueError, match="differ in algo"):
-        describe_gait_labels(gaits)
-    describe_gait_labels(gaits.iloc[:1])
 
 
 def test_claims_of_a_grid_with_both_learners_is_refused_in_one_line(tmp_path, capsys):

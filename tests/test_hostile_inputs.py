@@ -550,13 +550,11 @@ def test_a_kill_between_the_final_rename_and_the_checkpoint_clear_leaves_nothing
 
 def test_learners_without_data_are_not_said_to_agree():
     from quadlab.analysis import claims_table
-    from quadlab.analysis.tables import describe_learner_differences, learners_side_by_side
+    from quadlab.analysis.tables import learners_side_by_side
     from quadlab.runs.config import HISTORY_COLUMNS
 
     empty = claims_table(pd.DataFrame(columns=["run_id", "condition", "seed", *HISTORY_COLUMNS]))
     assert set(empty["verdict"]) == {"no data"}
-    lines = describe_learner_differences({"SAC": empty, "PPO": empty})
-    assert lines == ["SAC and PPO cannot be compared: no row of the claims has data for every one of them."]
     assert set(learners_side_by_side({"SAC": empty, "PPO": empty})["learners agree"]) == {"no data"}
 
 

@@ -20,7 +20,6 @@ from quadlab.analysis import shipped, tables
 from quadlab.cli import main as cli_main
 from quadlab.runs.config import RunConfig
 from quadlab.runs.experiments import experiment_configs
-from quadlab.runs.training import train_run
 from quadlab.studies import clips
 
 REPO = Path(__file__).resolve().parent.parent
@@ -315,18 +314,17 @@ def test_load_experiment_with_no_finished_run(tmp_path, monkeypatch):
     cost = e.training_cost()
     assert cost.n_runs == 0 and math.isnan(cost.steps_per_s) and math.isnan(cost.grid_core_hours)
     assert cost.summary() == "no finished run with a measured training time (0 of 9 runs of gait-spec)"
-    assert cost.grid_text() == "not measured yet: no run of it has finished"
     assert e.first_rollouts({"gallop-v3-default": "gallop"}) == {}
     assert tables.convergence_table(e.history).empty
 
 
 @pytest.mark.slow
-def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(tmp_path, monkeypatch):
+def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(quick_run, tmp_path, monkeypatch):
     monkeypatch.setenv("QUADLAB_CACHE", str(tmp_path / "cache"))
     results = tmp_path / "results"
     quick = {c.condition: c for c in experiment_configs("gait-spec", quick=True) if c.seed == 0}
-    for condition in ("gallop-v3-default", "trot-v3-default"):
-        train_run(quick[condition], results, tmp_path / "cache", progress=False)
+    for condition in ("gallop-v3-default", "trot-v3-default"):  # trained by train_run (tests/conftest.py)
+        shutil.copytree(quick_run(quick[condition])[0], results / quick[condition].run_id)
 
     full = shipped.load_experiment("gait-spec", results)
     assert full.n_finished == 0, "quick-mode runs must not count as full-length ones"
@@ -348,10 +346,6 @@ def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(tmp_
     assert cost.core_hours == pytest.approx(timings["train_minutes"].sum() / 60)
     assert cost.grid_core_hours == pytest.approx(9 * timings["train_minutes"].median() / 60)
     assert cost.summary().startswith("2 of 9 runs finished; each took ")
-    assert (
-        cost.grid_text()
-        == f"about {cost.grid_core_hours:.0f} core-hours, some {cost.grid_core_hours / 2:.0f} hours on two cores"
-    )
     assert e.status().set_index("condition")["state"].value_counts().to_dict() == {"missing": 7, "done": 2}
 
     clip = clips.gait_clip("gallop", e, seconds=0.5, warmup=0.1, size=(64, 48))

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from test_analysis import constant, make_history, rising
 
-from quadlab import GaitMap, analysis
+from quadlab import analysis
 from quadlab.analysis import tables
 from quadlab.runs.config import RunConfig
 
@@ -34,21 +34,6 @@ def test_sac_settings_table_is_read_from_run_config():
     assert table.loc["ent_coef", "reference"] == "auto"
     assert table.loc["total_steps", "quick mode"] == f"{RunConfig().quick().total_steps:,}"
     assert table.loc["batch_size", "reference"] == f"{RunConfig().batch_size:,}"
-
-
-def test_map_text_aligns_maps_side_by_side():
-    text = tables.map_text({"gallop": "gallop", "trot": "trot"})
-    lines = text.splitlines()
-    assert len(lines) == 2 + 12
-    assert lines[0].split() == ["gallop", "trot"] and lines[1].split()[:2] == ["a0", "a1"]
-    assert lines[2].split() == ["lh_thigh"] + "1 0 0 0 0 0".split() * 2
-    assert lines[8].split() == ["rh_thigh", "1", "0", "0", "0", "0", "0", "-1", "0", "0", "0", "0", "0"]
-    delayed = tables.map_text({"d": "delayed-gallop"}).splitlines()
-    assert "15 steps ago" in delayed[0]
-    half = GaitMap("half", np.vstack([np.eye(6), 0.5 * np.eye(6)]))
-    assert "0.50" in tables.map_text({"half": half})
-    with pytest.raises(ValueError, match="no maps"):
-        tables.map_text({})
 
 
 def test_claims_view_is_compact_and_keeps_the_verdicts():
@@ -112,14 +97,9 @@ def test_single_seed_has_no_sd():
     assert math.isnan(tables.final_table(h, metrics=("distance",)).loc["gallop-v3-default", "distance sd"])
 
 
-def test_describe_claims_and_verdict_counts():
+def test_verdict_counts():
     h = make_history({"gallop-v3-default": constant(100.0), "trot-v3-default": constant(90.0)}, noise=1.0)
     claims = analysis.claims_table(h)
-    lines = tables.describe_claims(claims)
-    assert len(lines) == len(claims)
-    trot_row = claims.index[(claims["claim"] == "trot runs slightly farther than gallop at speed 3")][0]
-    assert "contradicted" in lines[trot_row] and "95 % CI" in lines[trot_row] and "Holm p" in lines[trot_row]
-    assert any(line.endswith("(0 and 3 finished runs).") for line in lines)  # a missing condition
     counts = tables.verdict_counts(claims)
     assert list(counts) == ["supported", "contradicted", "not resolved", "by construction", "no data"]
     assert sum(counts.values()) == len(claims)
@@ -133,39 +113,6 @@ def test_left_joint_table():
     soft = tables.left_joint_table(stiffness_scale=0.25)
     ratio = soft["natural_frequency_hz"] / tables.left_joint_table()["natural_frequency_hz"]
     assert np.allclose(ratio, 0.5)
-
-
-def test_describe_gait_labels_counts_final_episodes_per_condition():
-    gaits = pd.DataFrame(
-        {
-            "run_id": ["trot-a", "trot-b", "none-a"],
-            "condition": ["trot-v3-default", "trot-v3-default", "none-v3-default"],
-            "labels": [
-                "unclassified, unclassified, trot-like",
-                "unclassified, half-bound, half-bound",
-                "gallop, gallop, gallop",
-            ],
-        }
-    )
-    assert tables.describe_gait_labels(gaits) == [
-        "trot-v3-default: 3 unclassified, 2 half-bound, 1 trot-like (6 final episodes of 2 runs).",
-        "none-v3-default: 3 gallop (3 final episodes of 1 run).",
-    ]
-    assert tables.describe_gait_labels(gaits.iloc[0:0]) == []
-    mixed = pd.DataFrame(
-        {
-            "run_id": ["g-a", "g-b", "g-c"],
-            "condition": ["gallop-v3-default"] * 3,
-            "labels": ["mixed-frequency, mixed-frequency", "mixed-frequency, pronk", "pronk, pronk"],
-            "majority": ["mixed-frequency", "mixed-frequency", "pronk"],
-            "frequency_ratio": [2.02, 1.48, 1.0],
-        }
-    )
-    assert tables.describe_gait_labels(mixed) == [
-        "gallop-v3-default: 3 mixed-frequency (hind/fore stride rate 1.5 to 2.0), 3 pronk (6 final episodes of 3 runs)."
-    ]
-    with pytest.raises(ValueError, match="labels"):
-        tables.describe_gait_labels(gaits.drop(columns="labels"))
 
 
 def test_learner_table_puts_learners_side_by_side():
@@ -236,37 +183,6 @@ def test_learners_side_by_side_lines_up_claims_and_says_where_verdicts_differ():
 def _claims_rows(*rows):
     columns = ["claim", "metric", "comparison", "effect", "null", "p", "p_holm", "n_a", "n_b", "verdict"]
     return pd.DataFrame(rows, columns=columns)
-
-
-def test_learner_differences_name_different_verdicts_and_opposite_directions():
-    sac = _claims_rows(
-        ("faster", "distance", "a - b", -30.0, 0.0, 0.01, 0.3, 3, 3, "not resolved"),
-        ("farther", "distance", "a - b", 5.0, 0.0, 0.001, 0.01, 3, 3, "supported"),
-        ("cheaper", "energy_index", "a - b", -5.0, 0.0, 0.2, 1.0, 3, 3, "not resolved"),
-        ("missing", "distance", "a - b", float("nan"), 0.0, float("nan"), float("nan"), 0, 3, "no data"),
-    )
-    ppo = _claims_rows(
-        ("faster", "distance", "a - b", 20.0, 0.0, 0.2, 1.0, 10, 10, "not resolved"),
-        ("farther", "distance", "a - b", 4.0, 0.0, 0.04, 0.2, 10, 10, "not resolved"),
-        ("cheaper", "energy_index", "a - b", 6.0, 0.0, 0.3, 1.0, 10, 10, "not resolved"),
-        ("missing", "distance", "a - b", 1.0, 0.0, 0.5, 1.0, 10, 10, "not resolved"),
-    )
-    lines = tables.describe_learner_differences({"SAC": sac, "PPO": ppo})
-    assert len(lines) == 2  # "cheaper": opposite sides but no p below 0.05; "missing": no data for SAC
-    assert lines[0].startswith("faster (distance; a - b): SAC -30 (p 0.01, Holm p 0.3, 3 and 3 runs: not resolved)")
-    assert lines[0].endswith("opposite directions, neither resolved after the correction.")
-    assert "farther" in lines[1] and lines[1].endswith("different verdicts.")
-
-
-def test_learners_that_agree_get_one_sentence_saying_so():
-    same = _claims_rows(("faster", "distance", "a - b", 3.0, 0.0, 0.01, 0.3, 3, 3, "not resolved"))
-    lines = tables.describe_learner_differences({"SAC": same, "PPO": same})
-    assert lines == [
-        "SAC and PPO agree on every row with data: the same verdict everywhere, and no effects "
-        "on opposite sides with an uncorrected p below 0.05."
-    ]
-    with pytest.raises(ValueError, match="at least two learners, got 1"):
-        tables.describe_learner_differences({"SAC": same})
 
 
 def test_lagging_runs_are_those_far_below_their_conditions_median():

@@ -23,7 +23,6 @@ function                           what it gives
 :func:`estimates_table`            minimum per gait, crossovers per pair, bootstrap intervals
 :func:`analyse_energy_speed`       all of the above from a history, as :class:`EnergySpeed`
 :func:`stalled_runs`               the runs far slower than the other seeds of their cell
-:func:`describe_energy_speed`      the estimates, shortfalls and stalled runs in words
 :func:`plot_energy_speed`          the figure: both measures against reached speed
 :func:`write_tables`               the three tables as CSV files
 =================================  ===========================================================
@@ -676,100 +675,6 @@ class EnergySpeed:
         return lines
 
 
-#: The gaits as the sentences of :func:`describe_energy_speed` name them.
-GAIT_NAMES = {"none": "free policy (no map)", "gallop": "gallop map", "trot": "trot map"}
-#: A cell "falls short" of its target when its runs' mean reached speed is below this share.
-SHORTFALL_SHARE = 0.9
-
-
-def _name(gait: str) -> str:
-    return GAIT_NAMES.get(gait, str(gait))
-
-
-def _interval(row: pd.Series) -> str:
-    if not (np.isfinite(row["speed_lo"]) and np.isfinite(row["speed_hi"])):
-        return f"Fr {row['froude']:.2f}"
-    return f"95 % CI {row['speed_lo']:.2f} to {row['speed_hi']:.2f}; Fr {row['froude']:.2f}"
-
-
-def _cheaper(coefs: Mapping[str, np.ndarray], a: str, b: str, speed: float) -> str:
-    return a if np.polyval(coefs[a], speed) < np.polyval(coefs[b], speed) else b
-
-
-def describe_energy_speed(result: EnergySpeed) -> list[str]:
-    """The energy-speed estimates in words, one sentence each, computed from ``result``
-    (no number typed by hand): per cost measure, each gait's speed of minimum cost, or the
-    edge where its fitted curve is lowest; each pair of curves' crossings, with which gait is
-    cheaper on either side (the fitted curves just below and above the crossing), or which is
-    cheaper throughout the speeds both reached; and per gait the target speeds its runs fell
-    short of (mean reached speed below :data:`SHORTFALL_SHARE` of the target); last, the runs
-    that stalled (reached speed below :data:`STALLED_SHARE` of their cell's median run), which
-    the fits keep."""
-    lines = []
-    est = result.estimates
-    for measure, label in MEASURES.items():
-        short = label.split(",")[0]
-        rows = est[est["measure"] == measure]
-        minima = rows[rows["estimate"] == "speed of minimum"]
-        coefs = {
-            str(r["gaits"]): np.array([r["a"], r["b"], r["c"]]) for _, r in minima.iterrows() if np.isfinite(r["a"])
-        }
-        for _, r in minima.iterrows():
-            who, where = _name(r["gaits"]), r["where"]
-            span = f"{r['range_lo']:.2f}-{r['range_hi']:.2f} m/s"
-            without = f"{100 * r['fraction_without']:.0f} % of bootstrap replicates have no minimum inside"
-            if where == INSIDE:
-                lines.append(
-                    f"{short}, {who}: cheapest at {r['speed']:.2f} m/s ({_interval(r)}), inside the "
-                    f"{span} its runs reached; {without}."
-                )
-            elif where in (LOWER_EDGE, UPPER_EDGE):
-                edge = "slowest" if where == LOWER_EDGE else "fastest"
-                lines.append(
-                    f"{short}, {who}: no minimum inside the {span} its runs reached; the fitted cost "
-                    f"is lowest at its {edge} runs, {r['speed']:.2f} m/s; {without}."
-                )
-            else:
-                lines.append(f"{short}, {who}: not estimated ({r['note']}).")
-        for _, r in rows[rows["estimate"] == "crossover"].iterrows():
-            a, b = (g.strip() for g in str(r["gaits"]).split("="))
-            pair = f"{short}, {_name(a)} against {_name(b)}"
-            if r["where"] == INSIDE and a in coefs and b in coefs:
-                step = 0.02 * (r["range_hi"] - r["range_lo"])
-                below = _cheaper(coefs, a, b, r["speed"] - step)
-                above = _cheaper(coefs, a, b, r["speed"] + step)
-                lines.append(
-                    f"{pair}: the fitted curves cross at {r['speed']:.2f} m/s ({_interval(r)}); just "
-                    f"below it the {_name(below)} is cheaper, just above it the {_name(above)}; "
-                    f"{100 * r['fraction_without']:.0f} % of bootstrap replicates have no crossing."
-                )
-            elif r["where"] == NONE_IN_RANGE and a in coefs and b in coefs:
-                middle = 0.5 * (r["range_lo"] + r["range_hi"])
-                lines.append(
-                    f"{pair}: the fitted curves do not cross within the {r['range_lo']:.2f}-"
-                    f"{r['range_hi']:.2f} m/s both reached; the {_name(_cheaper(coefs, a, b, middle))} "
-                    f"is cheaper throughout; {100 * r['fraction_without']:.0f} % of bootstrap "
-                    "replicates have no crossing."
-                )
-            else:
-                lines.append(f"{pair}: not estimated ({r['note']}).")
-    cells = result.cells[result.cells["n_runs"] > 0]
-    for gait, g in cells.groupby("gait", sort=False):
-        share = g["reached_speed"] / g["target_speed"]
-        low = g[share < SHORTFALL_SHARE]
-        if low.empty:
-            lines.append(
-                f"The {_name(gait)} runs reached at least {100 * SHORTFALL_SHARE:.0f} % of every target speed."
-            )
-            continue
-        parts = ", ".join(
-            f"{t:g} m/s ({v:.2f} m/s, {100 * v / t:.0f} %)" for t, v in zip(low["target_speed"], low["reached_speed"])
-        )
-        lines.append(f"The {_name(gait)} runs fell short of target speed {parts}.")
-    lines += _describe_stalled(result.runs)
-    return lines
-
-
 #: A run "stalled" when its reached speed is below this share of its cell's median run.
 STALLED_SHARE = 0.5
 
@@ -786,27 +691,6 @@ def stalled_runs(runs: pd.DataFrame, share: float = STALLED_SHARE) -> pd.DataFra
     median = runs.groupby(["gait", "target_speed"])["reached_speed"].transform("median")
     low = (median > 0) & (runs["reached_speed"] < share * median)
     return runs[low].assign(cell_median=median[low])
-
-
-def _describe_stalled(runs: pd.DataFrame) -> list[str]:
-    """The runs far slower than the other seeds of their cell (:func:`stalled_runs`). The
-    plan keeps them in the fits, where they sit as slow, costly points, so the reader should
-    know which they are."""
-    if runs.empty:
-        return []
-    stalled = stalled_runs(runs)
-    if stalled.empty:
-        return [f"No run reached less than {100 * STALLED_SHARE:.0f} % of the median speed of its cell."]
-    parts = ", ".join(
-        f"{r['run_id']} ({r['reached_speed']:.2f} m/s against a median of {r['cell_median']:.2f})"
-        for _, r in stalled.iterrows()
-    )
-    n = len(stalled)
-    return [
-        f"{n} run{'s' if n > 1 else ''} reached less than {100 * STALLED_SHARE:.0f} % of the median speed of "
-        f"{'their cells' if n > 1 else 'its cell'} and {'are' if n > 1 else 'is'} kept in the fits, as the "
-        f"plan fixes: {parts}."
-    ]
 
 
 def analyse_energy_speed(
@@ -999,10 +883,8 @@ __all__ = [
     "MIN_SPEEDS_FOR_FIT",
     "NONE_IN_RANGE",
     "NOT_ESTIMATED",
-    "GAIT_NAMES",
     "N_BOOT",
     "RUN_COLUMNS",
-    "SHORTFALL_SHARE",
     "STALLED_SHARE",
     "UPPER_EDGE",
     "EnergySpeed",
@@ -1010,7 +892,6 @@ __all__ = [
     "cell_table",
     "curve_crossings",
     "curve_minimum",
-    "describe_energy_speed",
     "estimates_table",
     "fit_quadratic",
     "froude",

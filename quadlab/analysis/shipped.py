@@ -385,14 +385,6 @@ class TrainingCost:
             f"{self.steps_per_s:.0f} steps/s, {self.core_hours:.0f} core-hours in all"
         )
 
-    def grid_text(self, cores: int = 2) -> str:
-        """What the whole grid costs, in words: "about N core-hours, some M hours on two
-        cores", or that it is not measured yet."""
-        if self.n_runs == 0:
-            return "not measured yet: no run of it has finished"
-        on = "two cores" if cores == 2 else f"{cores} cores"
-        return f"about {self.grid_core_hours:.0f} core-hours, some {self.grid_core_hours / cores:.0f} hours on {on}"
-
 
 @dataclass
 class ExperimentResults:

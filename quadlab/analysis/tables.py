@@ -1,4 +1,4 @@
-"""Tables for a book page: results, claims, settings and gait maps as compact text.
+"""Tables of results, claims and settings: the numbers a page or the CLI shows, as compact tables.
 
 =================================  ==========================================================
 function                           what it gives
@@ -9,12 +9,10 @@ function                           what it gives
                                    seeds of the final values
 :func:`convergence_table`          steps to 90 %, AUC and final value per condition, with CIs
 :func:`claims_view`                rows of the claims table, compact enough for a page
-:func:`describe_claims`            one plain sentence per row of a claims table
 :func:`claims_text`                a claims table as aligned plain text (``quadlab claims``)
 :func:`verdict_counts`             how many claims rows have each verdict
 :func:`sac_settings_table`         the reference SAC settings, read from :class:`~quadlab.runs.config.RunConfig`
 :func:`left_joint_table`           the joint table of the six left joints
-:func:`map_text`                   gait maps as aligned text matrices, side by side
 =================================  ==========================================================
 """
 
@@ -28,7 +26,6 @@ import numpy as np
 import pandas as pd
 
 from quadlab.runs.config import RunConfig
-from quadlab.sim.gaits import GaitMap, resolve_gait
 from quadlab.sim.model import JOINT_NAMES, build_model
 
 #: Final values are the mean of each run's last ``FINAL_WINDOW`` evaluations, as in
@@ -223,70 +220,6 @@ def _number(x: float) -> str:
     return f"{x:.3g}" if isinstance(x, (int, float)) and math.isfinite(x) else "n/a"
 
 
-def describe_claims(claims: pd.DataFrame) -> list[str]:
-    """One sentence per row of
-    :func:`quadlab.analysis.claims_table <quadlab.analysis.claims.claims_table>`: the claim,
-    the measure, the verdict and the numbers behind it (effect, 95 % interval, the test's p and the
-    Holm-adjusted p), or how many runs are still missing. Plain text that is also safe to
-    show as a Markdown list."""
-    lines = []
-    for _, row in claims.iterrows():
-        head = f"{row['claim']} ({row['metric']}; {row['comparison']})"
-        if pd.isna(row["n_b"]):  # a gait row: runs of one condition
-            runs = f"{int(row['hits']) if not pd.isna(row['hits']) else 0} of {int(row['n_a'])} finished runs"
-        else:
-            runs = f"{int(row['n_a'])} and {int(row['n_b'])} finished runs"
-        if row["verdict"] == "no data":
-            lines.append(f"{head}: no data yet ({runs}).")
-            continue
-        test = "binomial" if row.get("test") == "binomial" else "Welch"
-        tests = f"{test} p {_number(row['p'])}, Holm p {_number(row['p_holm'])}"
-        if row["verdict"] == "by construction":
-            tests = f"{test} p {_number(row['p'])}, not in the Holm family"
-        lines.append(
-            f"{head}: {row['verdict']} ({runs}; effect {_number(row['effect'])}, "
-            f"95 % CI {_number(row['ci_lo'])} to {_number(row['ci_hi'])}; {tests})."
-        )
-    return lines
-
-
-def _ratio_note(gaits: pd.DataFrame, label: str) -> str:
-    """ " (hind/fore stride rate 1.9 to 2.1)" for the mixed-frequency runs of ``gaits``, else ""."""
-    if label != "mixed-frequency" or not {"majority", "frequency_ratio"} <= set(gaits.columns):
-        return ""
-    ratios = gaits.loc[gaits["majority"] == label, "frequency_ratio"].dropna()
-    if ratios.empty:
-        return ""
-    lo, hi = float(ratios.min()), float(ratios.max())
-    span = f"{lo:.1f}" if round(lo, 1) == round(hi, 1) else f"{lo:.1f} to {hi:.1f}"
-    return f" (hind/fore stride rate {span})"
-
-
-def describe_gait_labels(gaits: pd.DataFrame) -> list[str]:
-    """One sentence per condition of :func:`~quadlab.analysis.gait_runs.gait_table`: how many final
-    episodes, over how many runs, carry each gait label, most common first (ties by name).
-    With the table's ``majority`` and ``frequency_ratio`` columns, a "mixed-frequency" label
-    also gives the hind pair's stride rate over the fore pair's, the range over the runs whose
-    majority label it is (2.0: the hind feet step twice per fore stride)."""
-    missing = {"condition", "run_id", "labels"} - set(gaits.columns)
-    if missing:
-        raise ValueError(
-            f"gait table lacks columns {sorted(missing)}; expected the output of quadlab.analysis.gait_table"
-        )
-    from quadlab.analysis.curves import check_pooling
-
-    check_pooling(gaits)
-    lines = []
-    for condition, g in gaits.groupby("condition", sort=False):
-        labels = [lab.strip() for text in g["labels"] for lab in str(text).split(",") if lab.strip()]
-        counts = pd.Series(labels, dtype=str).value_counts()
-        ordered = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
-        runs = g["run_id"].nunique()
-        parts = ", ".join(f"{n} {label}{_ratio_note(g, label)}" for label, n in ordered)
-        lines.append(f"{condition}: {parts} ({len(labels)} final episodes of {runs} run{'s' if runs != 1 else ''}).")
-    return lines
-
-
 #: Columns of :func:`claims_text`, the aligned text table ``quadlab claims`` prints.
 CLAIMS_TEXT_COLUMNS: tuple[str, ...] = (
     "claim",
@@ -364,8 +297,7 @@ def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3, a
     ``<name> runs``, ``<name> p (Holm)`` and ``<name> verdict``, then ``learners agree``:
     "no" when the verdicts differ, "same verdict, opposite directions" when no learner
     resolves the row but their effects lie on opposite sides of the null with an uncorrected
-    p below ``alpha`` in at least one (the rows :func:`describe_learner_differences` names, so
-    the column and that list never disagree), "no data" when none has data, and "yes"
+    p below ``alpha`` in at least one, "no data" when none has data, and "yes"
     otherwise. Each learner's table is its own Holm family, so a learner with more seeds can
     resolve what another cannot; a claim missing from one learner's table shows as "no data"
     there."""
@@ -393,50 +325,6 @@ def learners_side_by_side(claims: Mapping[str, pd.DataFrame], digits: int = 3, a
             agree[i] = "same verdict, opposite directions"
     side["learners agree"] = agree
     return side
-
-
-def describe_learner_differences(claims: Mapping[str, pd.DataFrame], alpha: float = 0.05) -> list[str]:
-    """Where learners part, in words: one sentence per claim and measure (rows of
-    :func:`~quadlab.analysis.claims.claims_table` tables, learner name -> table) on which either their verdicts differ,
-    or no learner resolves the row but their effects lie on opposite sides of the null and at
-    least one has an uncorrected ``p`` below ``alpha`` (a direction the runs point in, not a
-    finding). Rows without data in some learner's table are skipped. When no row qualifies the
-    list is one sentence saying so, so a chapter can show the answer whatever the runs say."""
-    if len(claims) < 2:
-        raise ValueError(f"need the claims tables of at least two learners, got {len(claims)}")
-    keys = ["claim", "metric"]
-    tables = {name: table.set_index(keys) for name, table in claims.items()}
-    order = list(dict.fromkeys(k for table in claims.values() for k in zip(table["claim"], table["metric"])))
-    lines = []
-    compared = 0
-    for key in order:
-        rows = {name: table.loc[key] for name, table in tables.items() if key in table.index}
-        if len(rows) < len(tables) or any(r["verdict"] == "no data" for r in rows.values()):
-            continue
-        compared += 1
-        verdicts = {r["verdict"] for r in rows.values()}
-        if len(verdicts) > 1:
-            why = "different verdicts"
-        elif _opposite_directions(list(rows.values()), alpha):
-            why = "opposite directions, neither resolved after the correction"
-        else:
-            continue
-        parts = [
-            f"{name} {_number(r['effect'])} (p {_number(r['p'])}, Holm p {_number(r['p_holm'])}, "
-            f"{r['n_a']}{'' if pd.isna(r['n_b']) else ' and ' + str(r['n_b'])} runs: {r['verdict']})"
-            for name, r in rows.items()
-        ]
-        comparison = next(iter(rows.values()))["comparison"]
-        lines.append(f"{key[0]} ({key[1]}; {comparison}): {' against '.join(parts)}; {why}.")
-    names = " and ".join(claims)
-    if not compared:  # "agree on every row with data" would be true of no rows at all
-        lines.append(f"{names} cannot be compared: no row of the claims has data for every one of them.")
-    elif not lines:
-        lines.append(
-            f"{names} agree on every row with data: the same verdict everywhere, and no effects "
-            f"on opposite sides with an uncorrected p below {alpha:g}."
-        )
-    return lines
 
 
 # --------------------------------------------------------------------------- settings and the body
@@ -506,45 +394,6 @@ def left_joint_table(**model_kwargs) -> pd.DataFrame:
 # --------------------------------------------------------------------------- gait maps as text
 
 
-def _entry(x: float) -> str:
-    return f"{int(x):d}" if float(x).is_integer() else f"{x:.2f}"
-
-
-def map_text(maps: Mapping[str, str | GaitMap]) -> str:
-    """Gait maps as aligned text matrices, side by side under their titles: one row per
-    motor (named as in
-    :data:`quadlab.sim.model.JOINT_NAMES <quadlab.sim.constants.JOINT_NAMES>`), one column
-    per action entry (``a0``, ``a1``, ...). A map with a delay gets a second block, its delayed matrix.
-    Compact enough for a 12 x 12 map to fit a book page."""
-    from quadlab.sim.model import JOINT_NAMES
-
-    blocks: list[tuple[str, np.ndarray]] = []
-    for title, gait in maps.items():
-        g = resolve_gait(gait)
-        blocks.append((title, g.now))
-        if g.delayed is not None:
-            blocks.append((f"{title}, {g.delay} steps ago", g.delayed))
-    if not blocks:
-        raise ValueError("no maps to show")
-    label_width = max(len(n) for n in JOINT_NAMES)
-    rendered = []
-    for title, m in blocks:
-        cells = [[_entry(x) for x in row] for row in m]
-        heads = [f"a{j}" for j in range(m.shape[1])]
-        width = max(max(len(c) for row in cells for c in row), max(len(h) for h in heads))
-        lines = [" ".join(h.rjust(width) for h in heads)] + [" ".join(c.rjust(width) for c in row) for row in cells]
-        block_width = max(len(lines[0]), len(title))
-        rendered.append([title.ljust(block_width)] + [line.ljust(block_width) for line in lines])
-    gap = "   "
-    out = [
-        " " * label_width + gap + gap.join(b[0] for b in rendered),
-        " " * label_width + gap + gap.join(b[1] for b in rendered),
-    ]
-    for i, name in enumerate(JOINT_NAMES):
-        out.append(name.ljust(label_width) + gap + gap.join(b[i + 2] for b in rendered))
-    return "\n".join(line.rstrip() for line in out)
-
-
 __all__ = [
     "FINAL_WINDOW",
     "FINAL_METRICS",
@@ -552,7 +401,6 @@ __all__ = [
     "final_table",
     "convergence_table",
     "claims_view",
-    "describe_claims",
     "CLAIMS_TEXT_COLUMNS",
     "claims_text",
     "verdict_counts",
@@ -560,11 +408,8 @@ __all__ = [
     "format_setting",
     "sac_settings_table",
     "left_joint_table",
-    "map_text",
     "lagging_runs",
-    "describe_gait_labels",
     "learners_side_by_side",
-    "describe_learner_differences",
     "learner_table",
 ]
 

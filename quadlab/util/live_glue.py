@@ -15,9 +15,18 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from typing import Any
 
-from quadlab.util.prose import building_book
+#: Set to 1 by ``make book`` (and the quick and student builds) while the book is built.
+BOOK_BUILD_ENV = "QUADLAB_BOOK_BUILD"
+
+
+def building_book() -> bool:
+    """True while the book itself is being built (``QUADLAB_BOOK_BUILD=1``): the page then
+    needs no script that writes glued values into JupyterLab's rendering."""
+    return os.environ.get(BOOK_BUILD_ENV, "").strip() == "1"
+
 
 # Fills a glue reference ``<span>name[:format]</span>`` (jupyterlab-myst's rendering of an
 # unknown role) with the value; a MutationObserver keeps doing it for re-rendered cells.
