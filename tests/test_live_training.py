@@ -66,12 +66,3 @@ def test_live_curve_draws_a_figure_when_asked(monkeypatch):
     curve(rows)
     assert shown == [2, 2], "one distance line and the 100 m line, redrawn at each evaluation"
     assert curve.lines[-1].split() == ["200", "steps", "2", "s", "distance", "20.0", "m"]
-
-
-def test_describe_budget():
-    assert live_training.describe_budget(RunConfig().quick()).endswith("(quick mode)")
-    assert live_training.describe_budget(RunConfig(algo="ppo").quick()).endswith("(quick mode)")
-    text = live_training.describe_budget(RunConfig(total_steps=3000))
-    assert text == "3,000 steps of SAC, networks of 256 × 256 units, 1000-step episodes"
-    text = live_training.describe_budget(RunConfig(algo="ppo", total_steps=600_000))
-    assert text == "600,000 steps of PPO (16 environments), networks of 128 × 128 units, 1000-step episodes"

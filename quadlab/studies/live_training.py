@@ -6,7 +6,6 @@ in a 50 s evaluation), seconds in quick mode. :func:`train_demo` trains it in a 
 folder, so nothing is written into the repository, redrawing its learning curve after every
 evaluation (:class:`LiveCurve`: a figure updated in place in a notebook, a printed line
 elsewhere), and returns a :class:`DemoRun`, whose :meth:`DemoRun.clip` films the learned gait.
-:func:`describe_budget` says the budget in words.
 """
 
 from __future__ import annotations
@@ -19,8 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
-from quadlab.analysis.tables import format_setting
-from quadlab.runs.config import RunConfig
+from quadlab.runs.config import RunConfig, make_env
 from quadlab.util.quick import is_quick
 
 if TYPE_CHECKING:
@@ -63,28 +61,20 @@ def demo_config(gait: str = "gallop", algo: str = "ppo", **overrides: Any) -> Ru
     return RunConfig(gait=gait, algo=algo, **settings)
 
 
-def describe_budget(config: RunConfig) -> str:
-    """A run's budget in words, e.g. "600,000 steps of PPO (16 environments), networks of
-    128 × 128 units, 1000-step episodes", with "(quick mode)" for a quick-mode budget."""
-    quick = config == config.quick()
-    if config.algo == "ppo":
-        learner, hidden = f"PPO ({config.ppo_n_envs} environments)", config.ppo_hidden
-    else:
-        learner, hidden = "SAC", config.hidden
-    text = (
-        f"{config.total_steps:,} steps of {learner}, networks of {format_setting(hidden)} units, "
-        f"{config.episode_steps}-step episodes"
-    )
-    return text + (" (quick mode)" if quick else "")
-
-
 class LiveCurve:
     """Redraws a run's learning curve (distance per evaluation against wall time) after every
     evaluation: in a notebook, one figure updated in place; elsewhere (or with
-    ``figure=False``), one printed line per evaluation. Pass it as ``on_evaluation``."""
+    ``figure=False``), one printed line per evaluation. Pass it as ``on_evaluation``.
+    ``episode_s``, the evaluation episodes' length in simulated seconds, labels the distance
+    axis ("distance in 5 s (m)" for a quick run's 100-step episodes)."""
 
-    def __init__(self, title: str, target: float | None = 100.0, figure: bool | None = None) -> None:
+    def __init__(
+        self, title: str, target: float | None = 100.0, figure: bool | None = None, episode_s: float | None = None
+    ) -> None:
         self.title, self.target = title, target
+        #: The y-axis label: the distance of one evaluation episode, in its length when known
+        #: (``episode_s``, simulated seconds; :func:`train_demo` passes the run's own).
+        self.ylabel = "distance per evaluation (m)" if episode_s is None else f"distance in {episode_s:g} s (m)"
         self.figure = _in_notebook() if figure is None else bool(figure)
         self.lines: list[str] = []
         self._handle: Any = None
@@ -93,7 +83,7 @@ class LiveCurve:
             import matplotlib.pyplot as plt
             from IPython.display import display
 
-            self.fig, self.ax = plt.subplots(figsize=(6, 3.2), dpi=150)
+            self.fig, self.ax = plt.subplots(figsize=(6.4, 2.4), dpi=150)
             plt.close(self.fig)  # shown through the display handle only, not again by the backend
             self._handle = display(self.fig, display_id=True)
 
@@ -112,7 +102,7 @@ class LiveCurve:
             ax.axhline(self.target, color="0.5", ls="--", lw=1, label=f"{self.target:g} m")
             ax.legend(loc="lower right", fontsize="small")
         ax.set_xlabel("wall time (min)")
-        ax.set_ylabel("distance in 50 s (m)")
+        ax.set_ylabel(self.ylabel)
         ax.set_title(f"{self.title}: {line.split('distance')[1].strip()} after {last['wall_time']:.0f} s")
         self.fig.tight_layout()
         self._handle.update(self.fig)
@@ -188,7 +178,11 @@ def train_demo(config: RunConfig, threads: int = 1, live: bool | LiveCurve = Tru
     from quadlab.runs.results import load_final_rollouts, load_history, load_policy
     from quadlab.runs.training import train_run
 
-    curve = live if isinstance(live, LiveCurve) else LiveCurve(f"live run ({config.gait})") if live else None
+    curve = live if isinstance(live, LiveCurve) else None
+    if live and curve is None:
+        env = make_env(config)  # for the length of an episode in seconds, the curve's label
+        curve = LiveCurve(f"live run ({config.gait})", episode_s=config.episode_steps * env.dt)
+        env.close()
     previous = torch.get_num_threads()
     torch.set_num_threads(int(threads))
     try:
@@ -210,6 +204,5 @@ __all__ = [
     "DemoRun",
     "LiveCurve",
     "demo_config",
-    "describe_budget",
     "train_demo",
 ]
