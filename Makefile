@@ -153,7 +153,7 @@ browser-deps:
 	fi
 
 # ... and a page whose markup broke (tests/data/broken_page) must fail it for each fault.
-BROKEN_PAGE_FAULTS := "raw MyST printed as text" "a code block shows MyST roles" "no reading-time line" "the players did not start"
+BROKEN_PAGE_FAULTS := "raw MyST printed as text" "a code block shows MyST roles" "no reading-time line" "the players did not start" "px tall at 1280 px"
 browser-check: $(STAMP) browser-deps
 	$(PY) scripts/browser_check.py $(HTML_DIR)
 	@rc=0; out=$$($(PY) scripts/browser_check.py tests/data/broken_page --page book/09_broken.html) || rc=$$?; \
@@ -161,7 +161,7 @@ browser-check: $(STAMP) browser-deps
 	  for fault in $(BROKEN_PAGE_FAULTS); do \
 	    if ! grep -q "$$fault" <<< "$$out"; then echo "$$out"; echo "browser check missed: $$fault" >&2; exit 1; fi; \
 	  done; \
-	  echo "browser check: the broken page fails it for each of its four faults, as it must"
+	  echo "browser check: the broken page fails it for each of its five faults, as it must"
 
 # JupyterLab in a real browser (scripts/lab_check.py): chapter 2's MyST renders, its cells run,
 # its slider moves the plot. The check must fail on tests/data/lab_broken.ipynb, run without the

@@ -51,6 +51,9 @@ PAGE_LOAD_TIMEOUT_S = 60
 MEDIA_TIMEOUT_S = 20
 WINDOW = (1280, 900)
 MAX_SCREENSHOT_HEIGHT = 12000
+#: A chapter page scrolls at most this far at the check's window width: short pages, one idea
+#: per section (issue 29).
+MAX_CHAPTER_HEIGHT = 16_000
 #: The live players' check: simulated seconds before the speed is measured (Python's recorded
 #: trace, which gives the policy's speed, starts there), the wall seconds it is measured over,
 #: and the largest relative error allowed in the clock's pace and in the speed.
@@ -452,10 +455,12 @@ def check_page(driver, base: str, page: str, shots: Path, link_cache: dict) -> l
             errors += 1
             failures.append(f"console error: {short(entry.get('message', ''), 300)}")
 
-    # Page height at the check's window width (issue 29 asks for chapters under 16,000 px).
+    # Page height at the check's window width.
     height = driver.execute_script(
         "return Math.max(document.body.scrollHeight, document.documentElement.scrollHeight);"
     )
+    if CHAPTER_PAGE.match(page) and height > MAX_CHAPTER_HEIGHT:
+        failures.append(f"a chapter page {height} px tall at {WINDOW[0]} px (at most {MAX_CHAPTER_HEIGHT:,} px)")
     shot = shots / (page.replace("/", "__").removesuffix(".html") + ".png")
     try:
         full_page_screenshot(driver, shot)
