@@ -103,9 +103,7 @@ def holds_up(results_dir: str | None = None) -> list[Finding]:
     findings = []
     for claim, experiment in order.itertuples(index=False):
         verdicts = {label: learner_cell(t[t["claim"] == claim]) for label, t in tables.items()}
-        findings.append(
-            Finding(str(claim), CHAPTER_OF_EXPERIMENT.get(str(experiment), "09_two_learners"), verdicts)
-        )
+        findings.append(Finding(str(claim), CHAPTER_OF_EXPERIMENT.get(str(experiment), "09_two_learners"), verdicts))
     return findings
 
 
