@@ -28,9 +28,7 @@ console.log(JSON.stringify(spans.map(s => s.textContent)));
 
 
 def _render(glued: dict, spans: list[str]) -> list[str]:
-    scripts = "\n".join(
-        live_glue._SCRIPT % {"name": json.dumps(k), "value": live_glue._json_value(v)} for k, v in glued.items()
-    )
+    scripts = "\n".join(live_glue._script({k: v}) for k, v in glued.items())
     page = _PAGE % {"spans": json.dumps(spans), "scripts": scripts}
     out = subprocess.run([NODE, "-e", page], capture_output=True, text=True, timeout=30, check=True)
     return json.loads(out.stdout)
@@ -70,3 +68,25 @@ def test_no_script_in_the_book_build(monkeypatch):
     monkeypatch.setenv("QUADLAB_BOOK_BUILD", "0")
     live_glue.glue("x", 1.0)
     assert len(shown) == 1
+
+
+@pytest.mark.skipif(NODE is None, reason="node is not installed")
+def test_one_script_fills_every_value_glued_at_once():
+    glued = {"t": 0.123456, "n": 12, "md": "words"}
+    page = _PAGE % {"spans": json.dumps(["t:.2f", "n", "md", "x"]), "scripts": live_glue._script(glued)}
+    out = subprocess.run([NODE, "-e", page], capture_output=True, text=True, timeout=30, check=True)
+    assert json.loads(out.stdout) == ["0.12", "12", "words", "x"]
+
+
+def test_gluing_many_values_sends_one_script_first(monkeypatch):
+    """JupyterLab renders a cell's first 50 outputs only: a chapter's glue cell glues ~80."""
+    shown, glued = [], []
+    monkeypatch.setattr("IPython.display.display", lambda *a, **k: shown.append(("script", a)))
+    monkeypatch.setattr("myst_nb.glue", lambda name, value, display: glued.append(name))
+    monkeypatch.setenv("QUADLAB_BOOK_BUILD", "0")
+    live_glue.glue_all({f"n{i}": i for i in range(80)})
+    assert len(shown) == 1 and glued == [f"n{i}" for i in range(80)]
+    monkeypatch.setenv("QUADLAB_BOOK_BUILD", "1")
+    shown.clear()
+    live_glue.glue_all({"x": 1.0})
+    assert shown == []

@@ -22,8 +22,8 @@ class Sentence:
 
 
 def glue_numbers(numbers: Numbers, names: Iterable[str] | None = None) -> None:
-    """Glue each number (or the ``names`` given) under its name, showing nothing."""
-    from quadlab.util.live_glue import glue
+    """Glue each number (or the ``names`` given) under its name, showing nothing (in
+    JupyterLab, one script fills them all into the rendered text)."""
+    from quadlab.util.live_glue import glue_all
 
-    for name in numbers if names is None else names:
-        glue(name, numbers[name])
+    glue_all({name: numbers[name] for name in (numbers if names is None else names)})

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Mapping
 from typing import Any
 
 #: Set to 1 by ``make book`` (and the quick and student builds) while the book is built.
@@ -33,7 +34,7 @@ def building_book() -> bool:
 _SCRIPT = """
 (() => {
   const store = (window.quadlabGlue = window.quadlabGlue || {values: {}, observer: null});
-  store.values[%(name)s] = %(value)s;
+  Object.assign(store.values, %(values)s);
   const format = (value, spec) => {
     if (typeof value !== 'number' || !spec) { return String(value); }
     const m = /^\\.(\\d+)([fg%%])$/.exec(spec) || (spec === 'g' ? [null, '6', 'g'] : null);
@@ -71,6 +72,27 @@ def _json_value(value: Any) -> str:
     return json.dumps(float(value))
 
 
+def _script(values: Mapping[str, Any]) -> str:
+    """The page script that stores ``values`` (name -> value) and fills their references."""
+    pairs = ", ".join(f"{json.dumps(str(name))}: {_json_value(value)}" for name, value in values.items())
+    return _SCRIPT % {"values": "{" + pairs + "}"}
+
+
+def glue_all(values: Mapping[str, Any]) -> None:
+    """Glue every value of ``values`` under its name, as :func:`glue` does, with one page
+    script for all of them. JupyterLab shows only a cell's first 50 outputs (its
+    ``maxNumberOutputs``), so a chapter that glues its numbers in one cell must send the
+    script first, and once."""
+    from IPython.display import Javascript
+    from IPython.display import display as show
+    from myst_nb import glue as myst_glue
+
+    if not building_book():
+        show(Javascript(_script(values)))
+    for name, value in values.items():
+        myst_glue(name, value, display=False)
+
+
 def glue(name: str, value: Any, display: bool = False) -> None:
     """Glue ``value`` under ``name`` for the book (``myst_nb.glue``), and show it in
     JupyterLab's rendered text too (not in the book build, whose pages need no script).
@@ -81,4 +103,4 @@ def glue(name: str, value: Any, display: bool = False) -> None:
 
     myst_glue(name, value, display=display)
     if not building_book():
-        show(Javascript(_SCRIPT % {"name": json.dumps(name), "value": _json_value(value)}))
+        show(Javascript(_script({name: value})))
