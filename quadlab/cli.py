@@ -509,7 +509,7 @@ def _dispatch(args) -> int:
             from quadlab.analysis.claims import load_physics_energy
 
             try:
-                energy = load_physics_energy(args.physics_energy, args.results)
+                energy = load_physics_energy(args.physics_energy, found.results_dir)
             except FileNotFoundError as err:  # no table written yet: say where, in one line
                 raise ValueError(str(err)) from None
         table = claims_table(

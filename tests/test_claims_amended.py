@@ -388,7 +388,7 @@ def test_the_shipped_table_matches_the_runs_and_their_recorded_evaluations():
     for bit its control-rate work is the stored one's to the float16 precision of the stored
     power. The physics-rate work is never below the control rate's of the same episodes, and
     the cost of transport is the work per metre over the weight."""
-    table = C.load_physics_energy()
+    table = C.load_physics_energy(results_dir=ROOT / "results")
     for experiment in ("paper", "paper-ppo"):
         assert set(shipped_history(experiment)["run_id"]) <= set(table["run_id"]), experiment
     recorded = pd.DataFrame(
@@ -416,7 +416,12 @@ def test_at_the_physics_rate_the_duplicates_are_still_duplicates(experiment):
     history = shipped_history(experiment)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a row that is no longer a duplicate warns
-        table = C.claims_table(history, family="amended", energy_rate="physics", physics_energy=C.load_physics_energy())
+        table = C.claims_table(
+            history,
+            family="amended",
+            energy_rate="physics",
+            physics_energy=C.load_physics_energy(results_dir=ROOT / "results"),
+        )
     cot = table[table["metric"] == "cost_of_transport"]
     assert len(cot) == 3 and cot["verdict"].eq(C.SAME_TEST).all()
     assert cot["statistic"].eq("final evaluation, physics rate").all()
@@ -449,7 +454,7 @@ def test_claims_command_takes_the_amended_rules(two_runs, capsys):
 
 def test_claims_command_reads_the_physics_rate_table(two_runs, tmp_path, capsys):
     runs = sorted(p.name for p in two_runs.iterdir())
-    shipped = C.load_physics_energy()
+    shipped = C.load_physics_energy(results_dir=ROOT / "results")
     C.write_physics_energy(shipped[shipped["run_id"].isin(runs)].reset_index(drop=True), two_runs, tmp_path / "pe")
     argv = ["claims", "gait-spec", "--results", str(two_runs), "--csv", "--energy-rate", "physics"]
     assert main([*argv, "--physics-energy", str(tmp_path / "pe")]) == 0

@@ -623,7 +623,7 @@ def claims_table(
     if energy_rate != "control" and physics_energy is None:
         raise ValueError(
             f"energy_rate={energy_rate!r} needs physics_energy, a physics_energy_table of the runs "
-            "(load_physics_energy() reads the shipped one)"
+            "(load_physics_energy(results_dir=...) reads the shipped one)"
         )
     _check_inputs(history, rollouts, window, alpha)
     power = None if physics_energy is None else _power_finals(history, physics_energy, energy_rate)
@@ -1031,12 +1031,10 @@ PHYSICS_ENERGY_PROTOCOL: dict[str, Any] = {
 
 
 def _run_folders_of(results_dir: Path, runs: Sequence[str] | None) -> list[Path]:
-    from quadlab.analysis.shipped import _run_folders
-
     if not results_dir.is_dir():
         raise ValueError(f"results_dir must be a folder of run folders, got {str(results_dir)!r}")
-    if runs is None:
-        return _run_folders(results_dir)
+    if runs is None:  # a sweep's locks and half-written runs are hidden; a run has a manifest
+        return sorted(p for p in results_dir.iterdir() if not p.name.startswith(".") and (p / "manifest.json").exists())
     if isinstance(runs, str):
         raise ValueError(f"runs must be a list of run ids, got the string {runs!r}")
     folders = [results_dir / str(r) for r in runs]
@@ -1184,11 +1182,10 @@ def load_physics_energy(folder: str | Path | None = None, results_dir: str | Pat
     Raises :class:`~quadlab.runs.errors.ResultMismatch` naming what does not match: metadata
     of another format, a CSV whose SHA-256 is not the metadata's or whose runs or columns are
     not the metadata's, and any run whose folder in ``results_dir`` (default: the shipped
-    results, :func:`~quadlab.analysis.shipped.results_root`) is missing or has a
+    results, :func:`~quadlab.analysis.shipped.results_root`, as ``quadlab claims`` passes it) is missing or has a
     ``manifest.json`` other than the one the table was computed from (the run was retrained or
     altered since). FileNotFoundError when the files are not there.
     """
-    from quadlab.analysis.shipped import results_root
     from quadlab.runs.errors import ResultMismatch
     from quadlab.util.io import sha256
 
@@ -1225,7 +1222,9 @@ def load_physics_energy(folder: str | Path | None = None, results_dir: str | Pat
     runs = meta.get("runs")
     if not isinstance(runs, dict) or sorted(runs) != sorted(table["run_id"]):
         raise ResultMismatch(f"{csv_path.name} lists other runs than {meta_path.name} records")
-    root = results_root() if results_dir is None else Path(results_dir)
+    if results_dir is None:  # the shipped results live above this layer (quadlab.analysis.shipped)
+        raise ValueError("load_physics_energy needs results_dir: the results folder the table describes")
+    root = Path(results_dir)
     bad = []
     for run_id, digest in sorted(runs.items()):
         manifest = root / run_id / "manifest.json"

@@ -574,6 +574,8 @@ __all__ = [
     "install_origin",
     "FetchedResults",
     "fetch_results",
+    "BOOK_MODULES",
+    "fetch_book_modules",
     "ExperimentResults",
     "TrainingCost",
     "load_experiment",

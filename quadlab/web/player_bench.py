@@ -45,7 +45,7 @@ TARGET_FIRST_FRAME_S = 3.0
 #: The two players of the drawing and first-frame pages: SAC's trot map beside its gallop map.
 PAIR = ("trot-v3-default-s0-5cdf492e", "gallop-v3-default-s0-3706c11a")
 
-__all__ = ["bench_player"]
+__all__ = ["bench_chromium", "bench_drawing", "bench_node", "bench_player"]
 
 
 def _layout(into: Path) -> tuple[Path, list[dict[str, Any]]]:
