@@ -20,6 +20,7 @@ from quadlab.analysis import shipped, tables
 from quadlab.cli import main as cli_main
 from quadlab.runs.config import RunConfig
 from quadlab.runs.experiments import experiment_configs
+from quadlab.runs.training import train_run
 from quadlab.studies import clips
 
 REPO = Path(__file__).resolve().parent.parent
@@ -319,12 +320,12 @@ def test_load_experiment_with_no_finished_run(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(quick_run, tmp_path, monkeypatch):
+def test_load_experiment_reads_finished_runs_and_never_mixes_quick_and_full(tmp_path, monkeypatch):
     monkeypatch.setenv("QUADLAB_CACHE", str(tmp_path / "cache"))
     results = tmp_path / "results"
     quick = {c.condition: c for c in experiment_configs("gait-spec", quick=True) if c.seed == 0}
-    for condition in ("gallop-v3-default", "trot-v3-default"):  # trained by train_run (tests/conftest.py)
-        shutil.copytree(quick_run(quick[condition])[0], results / quick[condition].run_id)
+    for condition in ("gallop-v3-default", "trot-v3-default"):
+        train_run(quick[condition], results, tmp_path / "cache", progress=False)
 
     full = shipped.load_experiment("gait-spec", results)
     assert full.n_finished == 0, "quick-mode runs must not count as full-length ones"
