@@ -31,6 +31,8 @@ import numpy as np
 import pandas as pd
 
 from chapters.common import Numbers, Sentence
+from chapters.common import formatted as _f
+from chapters.common import p_text as _p
 
 GALLOP, TROT, FREE = "gallop-v3-default", "trot-v3-default", "none-v3-default"
 CONDITIONS = (FREE, TROT, GALLOP)
@@ -93,24 +95,6 @@ def _row(table: pd.DataFrame, claim: str) -> pd.Series:
 
 
 # ----------------------------------------------------------------------------- pieces
-
-
-def _p(x: Any) -> str:
-    """A p value for a table: two decimals, three below 0.01."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    return _f(x, ".3f" if x < 0.01 else ".2f")
-
-
-def _f(x: Any, spec: str) -> str:
-    """``x`` formatted with ``spec``, or "n/a" for a missing number."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    return format(x, spec) if math.isfinite(x) else "n/a"
 
 
 def _k_range(steps: pd.Series) -> str:

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from chapters.common import Sentence
+from chapters.common import p_text as _p
 
 CONDITIONS = ("gallop-v3-min", "gallop-v3-default", "gallop-v3-max")
 #: The claims rows of this chapter in the claims tables (``experiment`` column).
@@ -45,24 +46,6 @@ _MEASURES = {
     "index_per_metre": "energy index per metre",
     "cost_of_transport": "cost of transport",
 }
-
-
-def _p(x: Any) -> str:
-    """A p value for a table: two decimals, three below 0.01."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    return _f(x, ".3f" if x < 0.01 else ".2f")
-
-
-def _f(x: Any, spec: str) -> str:
-    """``x`` formatted with ``spec``, or "n/a" for a missing number."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    return format(x, spec) if math.isfinite(x) else "n/a"
 
 
 # ----------------------------------------------------------------------------- the held leg

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -27,3 +28,21 @@ def glue_numbers(numbers: Numbers, names: Iterable[str] | None = None) -> None:
     from quadlab.util.live_glue import glue_all
 
     glue_all({name: numbers[name] for name in (numbers if names is None else names)})
+
+
+def formatted(x: Any, spec: str) -> str:
+    """``x`` formatted with ``spec``, or "n/a" for a missing number."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return "n/a"
+    return format(x, spec) if math.isfinite(x) else "n/a"
+
+
+def p_text(x: Any) -> str:
+    """A p value for a table: two decimals, three below 0.01."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return "n/a"
+    return formatted(x, ".3f" if x < 0.01 else ".2f")
